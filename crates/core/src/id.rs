@@ -115,8 +115,10 @@ impl fmt::Display for MotorId {
 
 /// What fails: the targets of `spec/scenario.md`. The same strings name diagnosed faults in
 /// `diagnosis.json`.
+///
+/// Exhaustive on purpose: a new target must be handled by every match (injection, isolation,
+/// scoring), not fall through a wildcard.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-#[non_exhaustive]
 pub enum FaultTarget {
     /// `sensor.ax`: longitudinal acceleration sensor, m/s².
     Ax,
@@ -175,8 +177,8 @@ impl FaultTarget {
     /// reports (the motor targets for wheels are included, the bench ones are not).
     pub const VEHICLE_TARGETS: [FaultTarget; 26] = {
         use FaultTarget::*;
-        use Wheel::*;
         use MotorId::Wheel as m;
+        use Wheel::*;
         [
             Ax,
             Ay,
@@ -278,8 +280,8 @@ impl fmt::Display for FaultTarget {
 }
 
 /// How a signal fails (`spec/scenario.md`, "Fault kinds").
+/// Exhaustive on purpose, like [`FaultTarget`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[non_exhaustive]
 pub enum FaultKind {
     /// true + value (signal unit).
     Offset,
@@ -354,7 +356,10 @@ mod tests {
             "motor.bench.position",
             "motor.bench.torque",
         ] {
-            assert_eq!(s.parse::<FaultTarget>().map(|t| t.to_string()).as_deref(), Ok(s));
+            assert_eq!(
+                s.parse::<FaultTarget>().map(|t| t.to_string()).as_deref(),
+                Ok(s)
+            );
         }
     }
 
@@ -388,7 +393,11 @@ mod tests {
             "Motor.rr.torque",
             "sensor.ax ",
         ] {
-            assert_eq!(s.parse::<FaultTarget>(), Err(ParseIdError::UnknownTarget), "{s:?}");
+            assert_eq!(
+                s.parse::<FaultTarget>(),
+                Err(ParseIdError::UnknownTarget),
+                "{s:?}"
+            );
         }
     }
 

@@ -7,5 +7,8 @@
 //! [`wheeldiag_core::MotorSample`].
 
 pub mod drive;
+pub mod fault;
 pub mod preset;
+pub mod scenario;
+pub mod sensor;
 pub mod vehicle;

@@ -110,7 +110,11 @@ pub struct Derivative {
 impl Derivative {
     /// A filtered derivative of time constant `time_constant` (s, > 0) sampled every `dt` (s).
     pub fn new(dt: f64, time_constant: f64) -> Self {
-        let tc = if time_constant > dt { time_constant } else { dt };
+        let tc = if time_constant > dt {
+            time_constant
+        } else {
+            dt
+        };
         let lp = LowPass::new(dt, tc);
         let lag = lp.a * dt / (1.0 - lp.a);
         Derivative {
