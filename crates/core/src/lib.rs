@@ -22,3 +22,8 @@ pub mod sample;
 
 pub use id::{FaultKind, FaultTarget, MotorId, ParseIdError, Wheel};
 pub use sample::{MotorSample, VehicleSample};
+pub mod highlevel;
+pub mod isolation;
+pub mod residual;
+pub mod threshold;
+pub mod vehicle;

@@ -1,0 +1,238 @@
+//! Settings of the high-level diagnoser that are not vehicle parameters: filters, gates,
+//! adaptive thresholds, debouncing. [`HighLevelConfig::set`] overrides them by the names below,
+//! which a scenario's `[diagnosis]` table uses.
+//!
+//! | name | meaning | unit | default |
+//! | --- | --- | --- | --- |
+//! | `filter.tc` | filtered derivative and equal model low-pass of r1-r4, r6, r9-r12 | s | 0.02 |
+//! | `filter.lateral_tc` | low-pass of r5, r7 | s | 0.05 |
+//! | `filter.gps_tc` | low-pass of r8 | s | 0.2 |
+//! | `filter.spike_median` | median-of-three spike filter on every channel | switch | 1 |
+//! | `gps.stale_time` | unchanged GPS value releases the held `v_x` of r8 after | s | 0.25 |
+//! | `gate.speed` | speed gate of the slip / bicycle residuals, slip divisor floor | m/s | 1.5 |
+//! | `gate.recovery_time` | a channel is usable after this long without dropout | s | 0.1 |
+//! | `kx.tc` | memory of the online `k_x` (eq. 13) | s | 0.05 |
+//! | `kx.min_excitation` | `k_x` is updated while the eq. 13 divisor exceeds this × m g | 1 | 0.02 |
+//! | `kx.min`, `kx.max` | clamp of `k_x` | 1 | 0.2, 1.5 |
+//! | `threshold.fixed_mode` | 1: fixed thresholds, 0: adaptive (section 2.7) | switch | 0 |
+//! | `threshold.t_hp` | T2 of the adaptive threshold (high-pass) | s | 0.1 |
+//! | `threshold.t_lp` | T3 of the adaptive threshold (smoothing) | s | 0.3 |
+//! | `threshold.rN.c0` | constant part of r_N's threshold | r_N unit | see below |
+//! | `threshold.rN.c1` | static gain on the exciting input | r_N unit / input unit | |
+//! | `threshold.rN.c2` | dynamic gain T1/T2 | r_N unit / input unit | |
+//! | `threshold.rN.fixed` | r_N's threshold in fixed mode | r_N unit | |
+//! | `debounce.fail_time` | evidence needed to raise an event | s | 0.08 |
+//! | `debounce.heal_time` | absence of evidence needed to clear it | s | 0.3 |
+//! | `debounce.jump_up`, `debounce.jump_down` | AUTOSAR jump to 0 (switches) | switch | 1, 1 |
+//!
+//! `threshold.rA-rB.X` sets X for r_A..r_B at once (e.g. `threshold.r1-r4.c0`). The exciting
+//! inputs are those of [`crate::residual::excitation`]. Threshold defaults (chosen starting
+//! points, to be tuned on fault-free campaigns): r1-r4 and r9-r12 (rad/s², input `T_m/I_ω`):
+//! c0 4, c1 0.1, c2 0.5, fixed 10; r5 (rad/s, input `v δ/l`): 0.02, 0.2, 1.0, 0.04; r6 (m/s²,
+//! input `ΣT/(r m)`): 0.5, 0.15, 0.5, 1.0; r7 (m/s², input `v² δ/l`): 0.3, 0.2, 1.0, 0.8; r8 (m/s,
+//! input `ΣT/(r m)`, gains in s): 0.2, 0.1, 0.1, 0.3.
+
+use super::error::{ConfigError, non_negative, positive, switch};
+use crate::residual::kx::KxSettings;
+use crate::residual::{COUNT, ResidualSettings};
+use crate::threshold::ThresholdConstants;
+
+/// Debounce settings in time units (converted with [`crate::isolation::DebounceParams::from_times`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DebounceTimes {
+    /// `debounce.fail_time`, s.
+    pub fail_time: f64,
+    /// `debounce.heal_time`, s.
+    pub heal_time: f64,
+    /// `debounce.jump_up`.
+    pub jump_up: bool,
+    /// `debounce.jump_down`.
+    pub jump_down: bool,
+}
+
+/// The settings of [`super::HighLevelDiagnoser`] (see the module table for names and defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HighLevelConfig {
+    /// Filters, gates and the `k_x` estimator.
+    pub residual: ResidualSettings,
+    /// `gate.recovery_time`, s.
+    pub recovery_time: f64,
+    /// `filter.spike_median`.
+    pub spike_median: bool,
+    /// `threshold.fixed_mode`.
+    pub fixed_thresholds: bool,
+    /// `threshold.t_hp` (T2), s.
+    pub threshold_t_hp: f64,
+    /// `threshold.t_lp` (T3), s.
+    pub threshold_t_lp: f64,
+    /// Per-residual threshold constants, index j = r_{j+1}.
+    pub thresholds: [ThresholdConstants; COUNT],
+    /// Debouncing.
+    pub debounce: DebounceTimes,
+}
+
+const fn th(c0: f64, c1: f64, c2: f64, fixed: f64) -> ThresholdConstants {
+    ThresholdConstants { c0, c1, c2, fixed }
+}
+
+impl Default for HighLevelConfig {
+    fn default() -> Self {
+        let wheel = th(4.0, 0.1, 0.5, 10.0);
+        HighLevelConfig {
+            residual: ResidualSettings {
+                filter_tc: 0.02,
+                lateral_tc: 0.05,
+                gps_tc: 0.2,
+                gps_stale_time: 0.25,
+                speed_gate: 1.5,
+                kx: KxSettings {
+                    tc: 0.05,
+                    min_excitation: 0.02,
+                    min: 0.2,
+                    max: 1.5,
+                },
+            },
+            recovery_time: 0.1,
+            spike_median: true,
+            fixed_thresholds: false,
+            threshold_t_hp: 0.1,
+            threshold_t_lp: 0.3,
+            thresholds: [
+                wheel,
+                wheel,
+                wheel,
+                wheel,
+                th(0.02, 0.2, 1.0, 0.04),
+                th(0.5, 0.15, 0.5, 1.0),
+                th(0.3, 0.2, 1.0, 0.8),
+                th(0.2, 0.1, 0.1, 0.3),
+                wheel,
+                wheel,
+                wheel,
+                wheel,
+            ],
+            debounce: DebounceTimes {
+                fail_time: 0.08,
+                heal_time: 0.3,
+                jump_up: true,
+                jump_down: true,
+            },
+        }
+    }
+}
+
+/// Parses `rN` (N = 1..=12) into index N−1.
+fn residual_index(s: &str) -> Option<usize> {
+    let n: usize = s.strip_prefix('r')?.parse().ok()?;
+    (1..=COUNT).contains(&n).then(|| n - 1)
+}
+
+impl HighLevelConfig {
+    /// Overrides one setting by name (module table). The error names the key.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
+        let r = &mut self.residual;
+        match name {
+            "filter.tc" => r.filter_tc = positive(name, value)?,
+            "filter.lateral_tc" => r.lateral_tc = positive(name, value)?,
+            "filter.gps_tc" => r.gps_tc = positive(name, value)?,
+            "gps.stale_time" => r.gps_stale_time = positive(name, value)?,
+            "gate.speed" => r.speed_gate = positive(name, value)?,
+            "filter.spike_median" => self.spike_median = switch(name, value)?,
+            "gate.recovery_time" => self.recovery_time = non_negative(name, value)?,
+            "kx.tc" => r.kx.tc = positive(name, value)?,
+            "kx.min_excitation" => r.kx.min_excitation = positive(name, value)?,
+            "kx.min" => r.kx.min = positive(name, value)?,
+            "kx.max" => r.kx.max = positive(name, value)?,
+            "threshold.fixed_mode" => self.fixed_thresholds = switch(name, value)?,
+            "threshold.t_hp" => self.threshold_t_hp = positive(name, value)?,
+            "threshold.t_lp" => self.threshold_t_lp = positive(name, value)?,
+            "debounce.fail_time" => self.debounce.fail_time = non_negative(name, value)?,
+            "debounce.heal_time" => self.debounce.heal_time = non_negative(name, value)?,
+            "debounce.jump_up" => self.debounce.jump_up = switch(name, value)?,
+            "debounce.jump_down" => self.debounce.jump_down = switch(name, value)?,
+            _ => return self.set_threshold(name, value),
+        }
+        Ok(())
+    }
+
+    /// `threshold.rN.X` and `threshold.rA-rB.X`.
+    fn set_threshold(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
+        let unknown = || ConfigError::unknown(name);
+        let rest = name.strip_prefix("threshold.").ok_or_else(unknown)?;
+        let (which, field) = rest.split_once('.').ok_or_else(unknown)?;
+        let (a, b) = match which.split_once('-') {
+            Some((a, b)) => (residual_index(a), residual_index(b)),
+            None => (residual_index(which), residual_index(which)),
+        };
+        let (a, b) = match (a, b) {
+            (Some(a), Some(b)) if a <= b => (a, b),
+            _ => return Err(unknown()),
+        };
+        let v = non_negative(name, value)?;
+        for t in self.thresholds.iter_mut().take(b + 1).skip(a) {
+            match field {
+                "c0" => t.c0 = v,
+                "c1" => t.c1 = v,
+                "c2" => t.c2 = v,
+                "fixed" => t.fixed = v,
+                _ => return Err(unknown()),
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks what single overrides cannot (`kx.min <= kx.max`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.residual.kx.min > self.residual.kx.max {
+            return Err(ConfigError::invalid("kx.min", "must not exceed kx.max"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::highlevel::error::ConfigErrorKind;
+
+    #[test]
+    fn names_set_the_documented_fields() {
+        let mut c = HighLevelConfig::default();
+        c.set("filter.tc", 0.03).unwrap();
+        c.set("threshold.r5.c0", 0.05).unwrap();
+        c.set("threshold.r9-r12.fixed", 12.0).unwrap();
+        c.set("threshold.fixed_mode", 1.0).unwrap();
+        c.set("debounce.fail_time", 0.1).unwrap();
+        assert_eq!(c.residual.filter_tc, 0.03);
+        assert_eq!(c.thresholds[4].c0, 0.05);
+        assert!(c.thresholds[8..12].iter().all(|t| t.fixed == 12.0));
+        assert_eq!(c.thresholds[7].fixed, 0.3);
+        assert!(c.fixed_thresholds);
+        assert_eq!(c.debounce.fail_time, 0.1);
+        assert!(c.validate().is_ok());
+    }
+
+    #[test]
+    fn bad_keys_and_values_are_named() {
+        let mut c = HighLevelConfig::default();
+        for k in [
+            "filter.tcc",
+            "threshold.r13.c0",
+            "threshold.r0.c0",
+            "threshold.r4-r1.c0",
+            "threshold.r1.c3",
+            "threshold.r1",
+            "threshold",
+            "",
+        ] {
+            let e = c.set(k, 1.0).unwrap_err();
+            assert_eq!((e.kind(), e.key()), (ConfigErrorKind::UnknownKey, k));
+        }
+        let e = c.set("threshold.fixed_mode", 0.5).unwrap_err();
+        assert_eq!(e.kind(), ConfigErrorKind::InvalidValue);
+        assert!(c.set("filter.tc", -1.0).is_err());
+        assert!(c.set("threshold.r1.c0", f64::NAN).is_err());
+        c.set("kx.min", 5.0).unwrap();
+        assert_eq!(c.validate().unwrap_err().key(), "kx.min");
+    }
+}

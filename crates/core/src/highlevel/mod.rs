@@ -1,0 +1,260 @@
+//! The high-level diagnosis of the seed paper (section 2) as one entry point: residuals r1-r12,
+//! adaptive thresholds, isolation by Table 2 and debounced events, one [`HighLevelDiagnoser::step`]
+//! per vehicle sample, no allocation.
+//!
+//! Per step: conditioning of the channels (missing ones flagged and held) → residuals
+//! ([`crate::residual`]) → thresholds ([`crate::threshold`]) → pattern of evaluable residuals
+//! over threshold → isolation ([`crate::isolation::matching`]) → one debounce slot per matrix
+//! column plus one for `unknown` ([`crate::isolation::debounce`]).
+//!
+//! A confirmed fault whose column still contains every residual over threshold stays the
+//! decision (hysteresis), so that the decaying tail of its residuals is not taken for a fault
+//! with a smaller column. Reports to the slots: the isolated column's slot gets PreFailed; a column among the
+//! candidates of an `unknown` decision is not judged (NotEvaluable) while the `unknown` slot gets
+//! PreFailed; every other column gets PrePassed if all of its residuals are evaluable, and
+//! NotEvaluable otherwise, so a dropout or the speed gate holds a confirmed fault instead of
+//! healing it. The `unknown` slot gets PrePassed on any other decision.
+
+pub mod config;
+pub mod error;
+
+pub use config::{DebounceTimes, HighLevelConfig};
+pub use error::{ConfigError, ConfigErrorKind};
+
+use crate::id::FaultTarget;
+use crate::isolation::debounce::{
+    DebounceParams, EventChanges, EventContext, EventManager, Report,
+};
+use crate::isolation::matching::{Isolation, isolate};
+use crate::isolation::matrix::{COLUMNS, SignatureMatrix, TABLE2};
+use crate::residual::inputs::InputConditioner;
+use crate::residual::{COUNT, ResidualGenerator, ResidualValues, excitation};
+use crate::sample::VehicleSample;
+use crate::threshold::ExcitationFilter;
+use crate::vehicle::VehicleModelParams;
+
+/// A fault id of the high level: a target of the matrix, or `unknown` (`diagnosis.json`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum HighLevelFault {
+    /// An isolated target.
+    Target(FaultTarget),
+    /// Residuals fire that no single column explains better than another; the event's
+    /// `candidates` holds the column mask (see [`HighLevelDiagnoser::matrix`]).
+    Unknown,
+}
+
+/// Number of debounce slots: one per column, one for `unknown`.
+pub const SLOTS: usize = COLUMNS + 1;
+
+/// Slot of the `unknown` fault.
+pub const UNKNOWN_SLOT: usize = COLUMNS;
+
+/// An event of the high level.
+pub type HighLevelEvent = crate::isolation::Event<HighLevelFault>;
+
+/// Everything one step produces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HighLevelOutput {
+    /// Time of the sample, s.
+    pub t: f64,
+    /// Residuals, thresholds, model quantities of this step. `values.r[j]` is r_{j+1}.
+    pub values: ResidualValues,
+    /// Threshold of each residual (same units).
+    pub thresholds: [f64; COUNT],
+    /// Evaluable residuals over their threshold (`|r| > th`), bit j = r_{j+1}.
+    pub over: u16,
+    /// Channels finite in this sample ([`crate::residual::inputs::channel`] bits).
+    pub valid: u16,
+    /// Channels usable (finite for the recovery time).
+    pub usable: u16,
+    /// The isolation decision of this step (before debouncing).
+    pub decision: Isolation,
+    /// Events that began or ended in this step.
+    pub changes: EventChanges<HighLevelFault, SLOTS>,
+}
+
+/// The high-level diagnoser.
+#[derive(Clone, Debug)]
+pub struct HighLevelDiagnoser {
+    dt: f64,
+    fixed: bool,
+    thresholds: [crate::threshold::ThresholdConstants; COUNT],
+    inputs: InputConditioner,
+    residuals: ResidualGenerator,
+    excitation: [ExcitationFilter; excitation::COUNT],
+    events: EventManager<HighLevelFault, SLOTS>,
+    /// Slots with an event in progress (bit k = slot k).
+    failed: u16,
+    out: HighLevelOutput,
+}
+
+impl HighLevelDiagnoser {
+    /// A diagnoser with nominal model `model` and settings `config` for samples every `dt` (s).
+    pub fn new(
+        model: VehicleModelParams,
+        config: HighLevelConfig,
+        dt: f64,
+    ) -> Result<Self, ConfigError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ConfigError::invalid("dt", "must be finite and > 0"));
+        }
+        model.validate()?;
+        config.validate()?;
+        let recovery = libm::ceil(config.recovery_time / dt);
+        let recovery = if recovery.is_finite() {
+            recovery.clamp(1.0, 1e9) as u32
+        } else {
+            1
+        };
+        let d = &config.debounce;
+        let params =
+            DebounceParams::from_times(dt, d.fail_time, d.heal_time, d.jump_up, d.jump_down);
+        let mut ids = [HighLevelFault::Unknown; SLOTS];
+        for (id, t) in ids.iter_mut().zip(TABLE2.targets) {
+            *id = HighLevelFault::Target(t);
+        }
+        Ok(HighLevelDiagnoser {
+            dt,
+            fixed: config.fixed_thresholds,
+            thresholds: config.thresholds,
+            inputs: InputConditioner::new(recovery, config.spike_median),
+            residuals: ResidualGenerator::new(model, config.residual, dt),
+            excitation: [ExcitationFilter::new(dt, config.threshold_t_hp, config.threshold_t_lp);
+                excitation::COUNT],
+            events: EventManager::new(params, ids),
+            failed: 0,
+            out: HighLevelOutput {
+                t: 0.0,
+                values: ResidualValues::default(),
+                thresholds: [0.0; COUNT],
+                over: 0,
+                valid: 0,
+                usable: 0,
+                decision: Isolation::NoFault,
+                changes: EventChanges::default(),
+            },
+        })
+    }
+
+    /// The signature matrix the isolation uses (column masks of `unknown` candidates).
+    pub fn matrix(&self) -> &'static SignatureMatrix {
+        &TABLE2
+    }
+
+    /// The sample period, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Events in progress.
+    pub fn active_events(&self) -> impl Iterator<Item = &HighLevelEvent> {
+        self.events.active()
+    }
+
+    /// The debounce state of all slots (slot c = column c, [`UNKNOWN_SLOT`]).
+    pub fn events(&self) -> &EventManager<HighLevelFault, SLOTS> {
+        &self.events
+    }
+
+    /// The output of the last step.
+    pub fn output(&self) -> &HighLevelOutput {
+        &self.out
+    }
+
+    /// Diagnoses one vehicle sample.
+    pub fn step(&mut self, s: &VehicleSample) -> &HighLevelOutput {
+        let x = self.inputs.condition(s);
+        let out = &mut self.out;
+        out.t = s.t;
+        out.valid = x.valid;
+        out.usable = x.usable;
+        self.residuals.step(&x, &mut out.values);
+        let v = &out.values;
+
+        let mut exc = [crate::threshold::Excitation::default(); excitation::COUNT];
+        for ((e, f), u) in exc
+            .iter_mut()
+            .zip(self.excitation.iter_mut())
+            .zip(&v.excitation)
+        {
+            *e = f.update(*u);
+        }
+        let mut over = 0u16;
+        let per_residual = self.thresholds.iter().zip(excitation::OF_RESIDUAL);
+        for (j, ((c, e), (th, r))) in per_residual
+            .zip(out.thresholds.iter_mut().zip(&v.r))
+            .enumerate()
+        {
+            let ex = exc.get(e).copied().unwrap_or_default();
+            *th = c.threshold(ex, self.fixed);
+            if libm::fabs(*r) > *th {
+                over |= 1 << j;
+            }
+        }
+        over &= v.evaluable;
+        out.over = over;
+        let evaluable = v.evaluable;
+        let mut decision = isolate(&TABLE2, over, evaluable);
+        // Hysteresis: a confirmed fault whose column still contains every residual over
+        // threshold keeps explaining them, so the decaying tail of its residuals (a subset of its
+        // column) is not re-isolated as a smaller column.
+        if over != 0 && self.failed != 0 {
+            let mut sticky = 0u16;
+            for (c, col) in TABLE2.columns.iter().enumerate() {
+                if self.failed & (1 << c) != 0 && over & !col == 0 {
+                    sticky |= 1 << c;
+                }
+            }
+            if sticky.count_ones() == 1 {
+                let c = sticky.trailing_zeros() as usize;
+                if let Some(t) = TABLE2.targets.get(c) {
+                    decision = Isolation::Isolated {
+                        column: c as u8,
+                        target: *t,
+                    };
+                }
+            }
+        }
+        out.decision = decision;
+
+        let (chosen, candidates) = match decision {
+            Isolation::NoFault => (None, 0u16),
+            Isolation::Isolated { column, .. } => (Some(usize::from(column)), 0),
+            Isolation::Unknown { candidates } => (None, candidates),
+        };
+        let mut ctx = EventContext {
+            t: s.t,
+            residuals: u32::from(over),
+            candidates: 0,
+            tolerable: false,
+        };
+        out.changes.clear();
+        for (c, col) in TABLE2.columns.iter().enumerate() {
+            let report = if chosen == Some(c) {
+                Report::PreFailed
+            } else if candidates & (1 << c) != 0 || col & evaluable != *col {
+                Report::NotEvaluable
+            } else {
+                Report::PrePassed
+            };
+            if let Some(ch) = self.events.report(c, report, &ctx) {
+                self.failed ^= 1 << c;
+                out.changes.push(ch);
+            }
+        }
+        let unknown = if matches!(decision, Isolation::Unknown { .. }) {
+            Report::PreFailed
+        } else {
+            Report::PrePassed
+        };
+        ctx.candidates = u32::from(candidates);
+        if let Some(ch) = self.events.report(UNKNOWN_SLOT, unknown, &ctx) {
+            self.failed ^= 1 << UNKNOWN_SLOT;
+            out.changes.push(ch);
+        }
+        &self.out
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,153 @@
+//! Adaptive thresholds (seed paper section 2.7, Fig. 4, after Höfling & Isermann 1996,
+//! "Fault detection based on adaptive parity equations and single-parameter tracking",
+//! Control Eng. Practice 4(10), and Isermann, *Fault-Diagnosis Systems*, Springer 2006, §10.4).
+//!
+//! A residual deviates from zero without a fault because the model is not the process, and the
+//! deviation grows with the amplitude and the rate of change of the input that excites it. The
+//! threshold of residual `r_j`, excited by input `u_j`, is
+//!
+//! ```text
+//! th_j(t) = c0_j + c1_j · LP_T3{ |u_j| } + c2_j · LP_T3{ | HP_T2{ u_j } | }
+//!   HP_T2(s) = T2 s / (T2 s + 1),   LP_T3(s) = 1 / (T3 s + 1)
+//! ```
+//!
+//! - `c0` (residual unit): the constant part, noise and model error at rest;
+//! - `c1` (residual unit per input unit): static relative model uncertainty, e.g. a tire-slope or
+//!   rolling-resistance error that scales with the drive torque (the paper: "as the slip
+//!   increases, the residual also increases, therefore the threshold can be set high");
+//! - `c2` (residual unit per input unit): dynamic uncertainty. Höfling & Isermann's high-pass
+//!   `T1 s / (T2 s + 1)` is `c2 · HP_T2` with `c2 = T1/T2`, the ratio that "depends on the model
+//!   uncertainty of the dynamics" (section 2.7);
+//! - `T2` (s): high-pass time constant; input changes faster than `T2` enlarge the threshold;
+//! - `T3` (s): low-pass time constant that smooths the threshold and holds it after a transient
+//!   ("selected according to the dominant time constant of the process").
+//!
+//! In fixed mode the threshold is the constant `fixed_j` instead.
+
+use crate::math::filter::{HighPass, LowPass};
+
+/// The constants of one residual's threshold (see the module formula).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThresholdConstants {
+    /// Constant part c0, residual unit.
+    pub c0: f64,
+    /// Static gain c1 on the smoothed input magnitude, residual unit per input unit.
+    pub c1: f64,
+    /// Dynamic gain c2 = T1/T2 on the smoothed high-passed input magnitude.
+    pub c2: f64,
+    /// Threshold of the fixed mode, residual unit.
+    pub fixed: f64,
+}
+
+/// The two filtered magnitudes of one exciting input.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Excitation {
+    /// `LP_T3{|u|}`.
+    pub level: f64,
+    /// `LP_T3{|HP_T2{u}|}`.
+    pub dynamic: f64,
+}
+
+/// Filters one exciting input into an [`Excitation`]. Non-finite inputs hold the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExcitationFilter {
+    hp: HighPass,
+    lp_level: LowPass,
+    lp_dynamic: LowPass,
+    last: Excitation,
+}
+
+impl ExcitationFilter {
+    /// A filter with high-pass `t_hp` (T2, s) and smoothing `t_lp` (T3, s) at step `dt` (s).
+    pub fn new(dt: f64, t_hp: f64, t_lp: f64) -> Self {
+        ExcitationFilter {
+            hp: HighPass::new(dt, t_hp),
+            lp_level: LowPass::new(dt, t_lp),
+            lp_dynamic: LowPass::new(dt, t_lp),
+            last: Excitation::default(),
+        }
+    }
+
+    /// Feeds one input sample.
+    #[inline]
+    pub fn update(&mut self, u: f64) -> Excitation {
+        if u.is_finite() {
+            let h = self.hp.update(u);
+            self.last = Excitation {
+                level: self.lp_level.update(libm::fabs(u)),
+                dynamic: self.lp_dynamic.update(libm::fabs(h)),
+            };
+        }
+        self.last
+    }
+}
+
+impl ThresholdConstants {
+    /// The threshold for excitation `e`: the module formula, or `fixed` in fixed mode.
+    #[inline]
+    pub fn threshold(&self, e: Excitation, fixed_mode: bool) -> f64 {
+        if fixed_mode {
+            self.fixed
+        } else {
+            self.c0 + self.c1 * e.level + self.c2 * e.dynamic
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    const C: ThresholdConstants = ThresholdConstants {
+        c0: 2.0,
+        c1: 0.1,
+        c2: 0.5,
+        fixed: 7.0,
+    };
+
+    #[test]
+    fn constant_part_at_rest_and_fixed_mode() {
+        let mut f = ExcitationFilter::new(1e-3, 0.1, 0.2);
+        let mut th = 0.0;
+        for _ in 0..100 {
+            th = C.threshold(f.update(0.0), false);
+        }
+        assert_eq!(th, 2.0);
+        assert_eq!(C.threshold(f.update(100.0), true), 7.0);
+    }
+
+    #[test]
+    fn grows_with_excitation_and_decays_to_the_static_part() {
+        let (dt, t_hp, t_lp) = (1e-3, 0.1, 0.2);
+        let mut f = ExcitationFilter::new(dt, t_hp, t_lp);
+        f.update(0.0);
+        // A step of 50 input units at t = 0.
+        let mut peak: f64 = 0.0;
+        let mut th = 0.0;
+        for _ in 0..3000 {
+            th = C.threshold(f.update(50.0), false);
+            peak = peak.max(th);
+        }
+        // After 3 s (15 T3, 30 T2) the dynamic part is gone, the static one is c1 |u|.
+        assert_relative_eq!(th, 2.0 + 0.1 * 50.0, epsilon = 1e-4);
+        // The dynamic part: |HP| = 50 e^{-t/T2} low-passed by T3 peaks at
+        // 50 T2/(T3 − T2) [(T2/T3)^{T2/(T3−T2)} − (T2/T3)^{T3/(T3−T2)}] = 50 · 0.25 at T2/T3 = 1/2,
+        // so the threshold passes c0 + c2 · 12.5 plus the static part rising meanwhile.
+        assert!(peak > 2.0 + 0.5 * 12.5, "{peak}");
+        assert!(peak < 2.0 + 0.5 * 12.5 + 0.1 * 50.0, "{peak}");
+        // Removing the input lets it decay back to c0 with T3.
+        for _ in 0..3000 {
+            th = C.threshold(f.update(0.0), false);
+        }
+        assert_relative_eq!(th, 2.0, epsilon = 1e-3);
+    }
+
+    #[test]
+    fn non_finite_input_holds() {
+        let mut f = ExcitationFilter::new(1e-3, 0.1, 0.2);
+        f.update(3.0);
+        let e = f.update(3.0);
+        assert_eq!(f.update(f64::NAN), e);
+    }
+}
