@@ -6,9 +6,13 @@
 //! and the multi-rate run loop that feeds the diagnoser [`wheeldiag_core::VehicleSample`] and
 //! [`wheeldiag_core::MotorSample`].
 
+mod bench_run;
 pub mod drive;
+pub mod driver;
 pub mod fault;
 pub mod preset;
+pub mod run;
 pub mod scenario;
 pub mod sensor;
+pub mod setup;
 pub mod vehicle;

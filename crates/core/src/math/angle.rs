@@ -6,6 +6,17 @@ use core::f64::consts::{PI, TAU};
 /// flagged).
 #[inline]
 pub fn wrap_2pi(a: f64) -> f64 {
+    // Fast paths for angles that are at most a turn outside the range (every step of a drive).
+    if (0.0..TAU).contains(&a) {
+        return a;
+    }
+    if (-TAU..0.0).contains(&a) {
+        let w = a + TAU;
+        return if w >= TAU { 0.0 } else { w };
+    }
+    if (TAU..2.0 * TAU).contains(&a) {
+        return a - TAU;
+    }
     if !a.is_finite() {
         return a;
     }

@@ -150,7 +150,11 @@ impl Bench {
         }
         let out = self.drive.step(meas, self.omega);
         let delivered = deliver(out.te);
-        let delivered = if delivered.is_finite() { delivered } else { 0.0 };
+        let delivered = if delivered.is_finite() {
+            delivered
+        } else {
+            0.0
+        };
         if self.control == BenchControl::Speed {
             // Semi-implicit Euler: friction implicit (unconditionally stable), torques explicit.
             let a = self.dt / self.j;

@@ -25,8 +25,8 @@ use wheeldiag_core::math::park::Dq;
 
 /// Grid points of the torque-limit table over `[−max_speed, max_speed]`.
 const TABLE_LEN: usize = 257;
-const BISECTIONS: usize = 48;
-const GOLDEN_STEPS: usize = 48;
+const BISECTIONS: usize = 36;
+const GOLDEN_STEPS: usize = 36;
 const INV_GOLDEN: f64 = 0.618_033_988_749_894_8;
 
 /// Computes current references from torque references (nominal motor).
@@ -42,6 +42,9 @@ pub struct ReferenceGenerator {
     /// Largest positive torque the voltage and current limits allow at electrical speed
     /// `−ω_e,max + k·step`, N·m (`t_max` included, power limit not).
     table: [f64; TABLE_LEN],
+    /// The last base-speed point `(t, i_d)`: the torque command of a drive changes far less
+    /// often than its speed, and the MTPA Newton iteration is the costly part of [`Self::solve`].
+    base_cache: core::cell::Cell<(f64, f64)>,
 }
 
 impl ReferenceGenerator {
@@ -66,6 +69,7 @@ impl ReferenceGenerator {
                 .max(0.0),
             omega_e_max: f64::from(p.np) * p.max_speed,
             table: [0.0; TABLE_LEN],
+            base_cache: core::cell::Cell::new((f64::NAN, 0.0)),
         };
         for k in 0..TABLE_LEN {
             let w = g.grid_speed(k);
@@ -109,6 +113,16 @@ impl ReferenceGenerator {
 
     /// Base-speed `i_d` for torque `t ≥ 0`, A.
     fn base_id(&self, t: f64) -> f64 {
+        let (t_last, id_last) = self.base_cache.get();
+        if t.to_bits() == t_last.to_bits() {
+            return id_last;
+        }
+        let id = self.base_id_uncached(t);
+        self.base_cache.set((t, id));
+        id
+    }
+
+    fn base_id_uncached(&self, t: f64) -> f64 {
         match self.strategy {
             CurrentStrategy::Id0 => 0.0,
             CurrentStrategy::Mtpa => {

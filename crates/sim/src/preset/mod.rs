@@ -47,7 +47,10 @@ const MOTOR: &[(&str, &str)] = &[
         "ac6-100kw-ipmsm",
         include_str!("../../presets/motor/ac6-100kw-ipmsm.toml"),
     ),
-    ("lab-pmsm", include_str!("../../presets/motor/lab-pmsm.toml")),
+    (
+        "lab-pmsm",
+        include_str!("../../presets/motor/lab-pmsm.toml"),
+    ),
 ];
 const SENSORS: &[(&str, &str)] = &[(
     "production",
@@ -260,7 +263,9 @@ mod tests {
 
     #[test]
     fn unknown_preset_names_the_known_ones() {
-        let e = Preset::builtin(PresetKind::Motor, "nope").unwrap_err().to_string();
+        let e = Preset::builtin(PresetKind::Motor, "nope")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("nope") && e.contains("ac6-100kw-ipmsm"), "{e}");
     }
 }

@@ -9,16 +9,29 @@ use crate::fault::SignalFaults;
 pub struct Channel {
     noise_std: f64,
     resolution: f64,
+    inv_resolution: f64,
     bias: f64,
     gauss: GaussStream,
     faults: SignalFaults,
 }
 
-/// Rounds `x` to the nearest multiple of `resolution` (no-op for 0).
+/// Rounds `x` to the nearest multiple of `resolution` (no-op for 0), ties to even.
 #[inline]
 pub fn quantise(x: f64, resolution: f64) -> f64 {
     if resolution > 0.0 {
-        (x / resolution).round() * resolution
+        round_even(x / resolution) * resolution
+    } else {
+        x
+    }
+}
+
+/// Round to nearest, ties to even, without a libm call: adding and subtracting 1.5·2⁵² makes
+/// the FPU round the fraction away (exact for |x| < 2⁵¹; larger values are integers already).
+#[inline]
+fn round_even(x: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    if x.abs() < 2_251_799_813_685_248.0 {
+        (x + MAGIC) - MAGIC
     } else {
         x
     }
@@ -36,6 +49,11 @@ impl Channel {
         Channel {
             noise_std,
             resolution,
+            inv_resolution: if resolution > 0.0 {
+                1.0 / resolution
+            } else {
+                0.0
+            },
             bias,
             gauss,
             faults,
@@ -50,7 +68,12 @@ impl Channel {
         } else {
             0.0
         };
-        quantise(truth + self.bias + noise, self.resolution)
+        let x = truth + self.bias + noise;
+        if self.resolution > 0.0 {
+            round_even(x * self.inv_resolution) * self.resolution
+        } else {
+            x
+        }
     }
 
     /// Applies this channel's faults at time `t` to an already measured value.
@@ -73,5 +96,30 @@ impl Channel {
     /// The static bias drawn for this run.
     pub fn bias(&self) -> f64 {
         self.bias
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_even_matches_std_rounding_to_even() {
+        for x in [
+            0.0,
+            0.4,
+            0.5,
+            1.5,
+            2.5,
+            -0.5,
+            -1.5,
+            -2.6,
+            1e10 + 0.5,
+            3.0e15,
+            -7.49999,
+        ] {
+            assert_eq!(round_even(x), x.round_ties_even(), "{x}");
+        }
+        assert_eq!(quantise(0.37, 0.1), 0.4);
     }
 }

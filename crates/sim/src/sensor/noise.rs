@@ -1,26 +1,32 @@
 //! Seeded Gaussian noise streams.
 //!
 //! Every noisy quantity (each sensor channel, each fault of kind `noise`, each random bias)
-//! draws from its own ChaCha8 stream, selected by a fixed stream id under the scenario's seed.
-//! ChaCha gives the same numbers on every platform, and separate streams keep a channel's noise
-//! identical whether or not another channel is faulty or ideal: same file + seed = same bytes.
+//! draws from its own xoshiro256++ stream, seeded by SplitMix64 from the scenario's seed and a
+//! fixed stream id. xoshiro256++ (Blackman & Vigna 2021) is fully specified integer arithmetic,
+//! so it gives the same numbers on every platform, and it costs about a nanosecond per draw:
+//! the bench samples four noisy channels per drive at 20 kHz. Separate streams keep a channel's
+//! noise identical whether or not another channel is faulty or ideal: same file + seed = same
+//! bytes.
 
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// One independent stream of standard-normal numbers.
 #[derive(Clone, Debug)]
 pub struct GaussStream {
-    rng: ChaCha8Rng,
+    rng: Xoshiro256PlusPlus,
 }
 
 impl GaussStream {
     /// The stream `stream` of the scenario seed `seed`.
     pub fn new(seed: u64, stream: u64) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(stream);
-        GaussStream { rng }
+        // SplitMix64 inside `seed_from_u64` decorrelates neighbouring keys; the golden-ratio
+        // multiplier spreads stream ids over the 64-bit key space first.
+        let key = seed ^ stream.wrapping_add(1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        GaussStream {
+            rng: Xoshiro256PlusPlus::seed_from_u64(key),
+        }
     }
 
     /// A standard-normal draw.

@@ -1,0 +1,81 @@
+//! Command-line arguments and dispatch. Raw arguments become a validated configuration
+//! (e.g. [`crate::simulate::SimulateConfig`]) before any work starts.
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Fault diagnosis for electric vehicles with in-wheel motors.
+#[derive(Debug, Parser)]
+#[command(name = "wheeldiag", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+    /// Print nothing but errors.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a scenario file (spec/scenario.md): trace, plots, diagnosis.json, optional recording.
+    Simulate {
+        /// The scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder (replaced if it exists); default out/NAME.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also write the measurement logs of spec/channels.md into OUT/record/.
+        #[arg(long)]
+        record: bool,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
+    Presets {
+        /// Show only this preset.
+        name: Option<String>,
+    },
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Simulate {
+            scenario,
+            out,
+            record,
+            no_plots,
+        } => {
+            let cfg =
+                crate::simulate::SimulateConfig::new(&scenario, out.as_deref(), record, !no_plots)?;
+            let report = crate::simulate::execute(&cfg)?;
+            if !cli.quiet {
+                let r = &report.run;
+                println!(
+                    "{}: {:.3} s simulated ({} vehicle samples, {} motor ticks x {} motors) in {:.3} s wall ({:.0}x real time)",
+                    cfg.scenario.name,
+                    r.duration,
+                    r.vehicle_samples,
+                    r.motor_ticks,
+                    if cfg.scenario.kind == wheeldiag_sim::scenario::ScenarioKind::Vehicle {
+                        4
+                    } else {
+                        1
+                    },
+                    report.seconds,
+                    r.duration / report.seconds.max(1e-9)
+                );
+                println!("wrote {}", report.out.display());
+            }
+            Ok(())
+        }
+        Command::Presets { name } => {
+            print!("{}", crate::presets_cmd::listing(name.as_deref())?);
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,296 @@
+//! The observer of a simulation run: writes the trace (true states beside measurements and
+//! commands) and, with `--record`, the measurement logs; keeps decimated columns for the plots.
+
+use crate::record::CsvRecorder;
+use crate::table::Table;
+use anyhow::Result;
+use std::ops::ControlFlow;
+use std::path::Path;
+use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
+use wheeldiag_sim::scenario::{Scenario, ScenarioKind};
+
+/// Vehicle trace columns: `m_` = measured, the rest is plant truth or command.
+pub const VEHICLE_TRACE: [&str; 51] = [
+    "t",
+    "vx",
+    "vy",
+    "yaw_rate",
+    "ax",
+    "ay",
+    "x",
+    "y",
+    "psi",
+    "steer", //
+    "omega_fl",
+    "omega_fr",
+    "omega_rl",
+    "omega_rr", //
+    "kappa_fl",
+    "kappa_fr",
+    "kappa_rl",
+    "kappa_rr", //
+    "alpha_fl",
+    "alpha_fr",
+    "alpha_rl",
+    "alpha_rr", //
+    "fx_fl",
+    "fx_fr",
+    "fx_rl",
+    "fx_rr", //
+    "fy_fl",
+    "fy_fr",
+    "fy_rl",
+    "fy_rr", //
+    "fz_fl",
+    "fz_fr",
+    "fz_rl",
+    "fz_rr", //
+    "torque_cmd",
+    "torque_fl",
+    "torque_fr",
+    "torque_rl",
+    "torque_rr", //
+    "m_ax",
+    "m_ay",
+    "m_yaw_rate",
+    "m_vx",
+    "m_vx_gps",
+    "m_steer", //
+    "m_omega_fl",
+    "m_omega_fr",
+    "m_omega_rl",
+    "m_omega_rr", //
+    "vx_kmh",
+    "m_vx_kmh",
+];
+
+/// Motor trace columns: `m_` = measured (what the controller sees), the rest is truth.
+pub const MOTOR_TRACE: [&str; 18] = [
+    "t",
+    "ia",
+    "ib",
+    "theta_e",
+    "omega_mech",
+    "id",
+    "iq",
+    "id_ref",
+    "iq_ref",
+    "te",
+    "shaft_torque",
+    "vd",
+    "vq", //
+    "m_ia",
+    "m_ib",
+    "m_theta",
+    "m_omega_r",
+    "ic",
+];
+
+/// Collects one run.
+pub struct Collector {
+    /// The vehicle trace (vehicle scenarios).
+    pub vehicle: Option<Table>,
+    /// One motor trace per motor, in [`Collector::motor_names`] order.
+    pub motors: Vec<Table>,
+    /// `fl`.. or `bench`.
+    pub motor_names: Vec<&'static str>,
+    recorder: Option<CsvRecorder>,
+    error: Option<anyhow::Error>,
+}
+
+impl Collector {
+    /// Opens the trace in `dir/trace/` and, if `record`, the logs in `dir/record/`.
+    pub fn new(scenario: &Scenario, dir: &Path, record: bool) -> Result<Self> {
+        let trace_dir = dir.join("trace");
+        std::fs::create_dir_all(&trace_dir)?;
+        let rates = scenario.rates;
+        let vehicle_rows = (scenario.duration * rates.vehicle).ceil() as u64 + 1;
+        let motor_rows = (scenario.duration * rates.motor_control).ceil() as u64 + 1;
+        let (vehicle, motor_names, motor_stride) = match scenario.kind {
+            ScenarioKind::Vehicle => (
+                Some(Table::new(
+                    VEHICLE_TRACE.to_vec(),
+                    Some(&trace_dir.join("vehicle.csv")),
+                    vehicle_rows,
+                    1,
+                )?),
+                vec!["fl", "fr", "rl", "rr"],
+                // The vehicle trace keeps the motor side at the vehicle rate; `--record` has every sample.
+                u64::from(rates.motor_steps_per_vehicle_sample()),
+            ),
+            ScenarioKind::MotorBench => (None, vec!["bench"], 1),
+        };
+        let motors = motor_names
+            .iter()
+            .map(|m| {
+                Table::new(
+                    MOTOR_TRACE.to_vec(),
+                    Some(&trace_dir.join(format!("motor_{m}.csv"))),
+                    motor_rows,
+                    motor_stride,
+                )
+            })
+            .collect::<Result<_>>()?;
+        let recorder = if record {
+            Some(CsvRecorder::create(
+                &dir.join("record"),
+                vehicle.is_some(),
+                &motor_names,
+            )?)
+        } else {
+            None
+        };
+        Ok(Collector {
+            vehicle,
+            motors,
+            motor_names,
+            recorder,
+            error: None,
+        })
+    }
+
+    fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
+        match r {
+            Ok(()) => ControlFlow::Continue(()),
+            Err(e) => {
+                self.error = Some(e);
+                ControlFlow::Break(())
+            }
+        }
+    }
+
+    /// Flushes every file; returns the first write error of the run, if any.
+    pub fn finish(&mut self) -> Result<()> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        if let Some(v) = &mut self.vehicle {
+            v.finish()?;
+        }
+        for m in &mut self.motors {
+            m.finish()?;
+        }
+        if let Some(r) = self.recorder.take() {
+            r.finish()?;
+        }
+        Ok(())
+    }
+
+    fn vehicle_row(&mut self, s: &VehicleSample, tr: &VehicleTrace) -> Result<()> {
+        let st = &tr.state;
+        let q = tr.torque_delivered;
+        let row: [f64; 51] = [
+            s.t,
+            st.vx,
+            st.vy,
+            st.yaw_rate,
+            st.ax,
+            st.ay,
+            st.x,
+            st.y,
+            st.psi,
+            tr.steer, //
+            st.omega[0],
+            st.omega[1],
+            st.omega[2],
+            st.omega[3], //
+            st.kappa[0],
+            st.kappa[1],
+            st.kappa[2],
+            st.kappa[3], //
+            st.alpha[0],
+            st.alpha[1],
+            st.alpha[2],
+            st.alpha[3], //
+            st.fx[0],
+            st.fx[1],
+            st.fx[2],
+            st.fx[3], //
+            st.fy[0],
+            st.fy[1],
+            st.fy[2],
+            st.fy[3], //
+            st.fz[0],
+            st.fz[1],
+            st.fz[2],
+            st.fz[3], //
+            s.torque_cmd[0],
+            q[0],
+            q[1],
+            q[2],
+            q[3], //
+            s.ax,
+            s.ay,
+            s.yaw_rate,
+            s.vx,
+            s.vx_gps,
+            s.steer, //
+            s.omega[0],
+            s.omega[1],
+            s.omega[2],
+            s.omega[3], //
+            st.vx * 3.6,
+            s.vx * 3.6,
+        ];
+        if let Some(v) = &mut self.vehicle {
+            v.push(&row)?;
+        }
+        if let Some(r) = &mut self.recorder {
+            r.vehicle(s)?;
+        }
+        Ok(())
+    }
+
+    fn motor_row(&mut self, motor: MotorId, s: &MotorSample, tr: &MotorTrace) -> Result<()> {
+        let i = match motor {
+            MotorId::Wheel(w) => w.index(),
+            MotorId::Bench => 0,
+        };
+        let d = &tr.drive;
+        let row: [f64; 18] = [
+            s.t,
+            tr.ia,
+            tr.ib,
+            tr.theta_e,
+            tr.omega_mech,
+            d.id,
+            d.iq,
+            d.id_ref,
+            d.iq_ref,
+            d.te,
+            d.shaft_torque,
+            d.vd,
+            d.vq, //
+            s.ia,
+            s.ib,
+            s.theta,
+            s.omega_r,
+            -tr.ia - tr.ib,
+        ];
+        if let Some(m) = self.motors.get_mut(i) {
+            m.push(&row)?;
+        }
+        if let Some(r) = &mut self.recorder {
+            r.motor(i, s)?;
+        }
+        Ok(())
+    }
+}
+
+impl Observer for Collector {
+    fn vehicle(&mut self, sample: &VehicleSample, truth: &VehicleTrace) -> ControlFlow<()> {
+        let r = self.vehicle_row(sample, truth);
+        self.keep(r)
+    }
+
+    fn motor(
+        &mut self,
+        motor: MotorId,
+        sample: &MotorSample,
+        truth: &MotorTrace,
+    ) -> ControlFlow<()> {
+        let r = self.motor_row(motor, sample, truth);
+        self.keep(r)
+    }
+}

@@ -1,0 +1,139 @@
+//! `wheeldiag simulate FILE --out DIR [--record]`: runs one scenario and writes its trace,
+//! plots, `diagnosis.json` and (with `--record`) the measurement logs of `spec/channels.md`.
+
+use crate::collect::Collector;
+use crate::diagnosis::DiagnosisFile;
+use crate::output::OutputDir;
+use anyhow::{Context, Result, anyhow};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use wheeldiag_sim::run::{RunSummary, run};
+use wheeldiag_sim::scenario::{Scenario, ScenarioKind, parse};
+use wheeldiag_sim::setup::Setup;
+
+/// A validated `simulate` invocation.
+#[derive(Debug, Clone)]
+pub struct SimulateConfig {
+    /// The scenario file.
+    pub path: PathBuf,
+    /// Its validated content.
+    pub scenario: Scenario,
+    /// Resolved parameters.
+    pub setup: Setup,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Write `record/`.
+    pub record: bool,
+    /// Draw the PNG plots.
+    pub plots: bool,
+}
+
+/// Reads and validates a scenario file: every error names the file, line, key and value.
+pub fn load_scenario(path: &Path) -> Result<(Scenario, Setup)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let scenario = parse(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let setup = Setup::of(&scenario).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    Ok((scenario, setup))
+}
+
+impl SimulateConfig {
+    /// Validates the arguments before any work.
+    pub fn new(path: &Path, out: Option<&Path>, record: bool, plots: bool) -> Result<Self> {
+        let (scenario, setup) = load_scenario(path)?;
+        let out = out
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+        Ok(SimulateConfig {
+            path: path.to_path_buf(),
+            scenario,
+            setup,
+            out,
+            record,
+            plots,
+        })
+    }
+}
+
+/// What a finished `simulate` did.
+#[derive(Debug)]
+pub struct SimulateReport {
+    /// The run loop's summary.
+    pub run: RunSummary,
+    /// Wall-clock time of the simulation loop (with trace writing), s.
+    pub seconds: f64,
+    /// The output folder.
+    pub out: PathBuf,
+    /// Plot files, relative to `out`.
+    pub plots: Vec<PathBuf>,
+}
+
+/// Writes `meta.toml` of a recording: the hardware tables of the scenario (spec/channels.md).
+fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
+    let mut doc = toml::Table::new();
+    doc.insert("kind".into(), s.kind.as_str().into());
+    doc.insert("park".into(), "q-on-a".into());
+    doc.insert("voltage_delay_samples".into(), toml::Value::Integer(0));
+    let table = |c: &wheeldiag_sim::scenario::PresetChoice| {
+        let mut t = c.override_table();
+        t.insert("preset".into(), c.preset.clone().into());
+        toml::Value::Table(t)
+    };
+    if s.kind == ScenarioKind::Vehicle {
+        doc.insert("vehicle".into(), table(&s.vehicle));
+    }
+    doc.insert("motor".into(), table(&s.motor));
+    let mut rates = toml::Table::new();
+    rates.insert("motor_control".into(), s.rates.motor_control.into());
+    rates.insert("vehicle".into(), s.rates.vehicle.into());
+    rates.insert("gps".into(), s.rates.gps.into());
+    doc.insert("rates".into(), toml::Value::Table(rates));
+    if !s.diagnosis.is_empty() {
+        let d: toml::Table = s
+            .diagnosis
+            .iter()
+            .map(|o| (o.key.clone(), o.value.clone()))
+            .collect();
+        doc.insert("diagnosis".into(), toml::Value::Table(d));
+    }
+    let text = format!(
+        "# Recording of scenario {:?} by wheeldiag {} (spec/channels.md)\n{}",
+        s.name,
+        env!("CARGO_PKG_VERSION"),
+        toml::to_string(&doc)?
+    );
+    std::fs::write(dir.join("meta.toml"), text)?;
+    Ok(())
+}
+
+/// Runs the simulation and writes everything; the output folder appears only if all succeeded.
+pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
+    let out = OutputDir::create(&cfg.out)?;
+    let dir = out.path().to_path_buf();
+    let mut collector = Collector::new(&cfg.scenario, &dir, cfg.record)?;
+    let started = Instant::now();
+    let summary = run(&cfg.scenario, &cfg.setup, &mut collector)?;
+    collector.finish()?;
+    let seconds = started.elapsed().as_secs_f64();
+    if cfg.record {
+        write_meta(&dir.join("record"), &cfg.scenario)?;
+    }
+    let diagnosis = DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, Vec::new());
+    std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
+    std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;
+    let plots = if cfg.plots {
+        crate::figures::draw(&cfg.scenario, &collector, &dir)?
+            .into_iter()
+            .filter_map(|p| p.file_name().map(PathBuf::from))
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let out = out.commit()?;
+    Ok(SimulateReport {
+        run: summary,
+        seconds,
+        out,
+        plots,
+    })
+}

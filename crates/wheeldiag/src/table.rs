@@ -1,0 +1,83 @@
+//! A trace table: named columns written to CSV as rows arrive, with a decimated copy kept in
+//! memory for the plots (at most about [`KEEP_ROWS`] rows, so memory stays flat however long
+//! the run).
+
+use crate::csvlog::CsvLog;
+use anyhow::Result;
+use std::path::Path;
+
+/// Rows kept in memory for plotting, at most (about).
+pub const KEEP_ROWS: u64 = 40_000;
+
+/// A CSV trace with a plotting copy.
+pub struct Table {
+    names: Vec<&'static str>,
+    csv: Option<CsvLog>,
+    csv_stride: u64,
+    keep_stride: u64,
+    rows: u64,
+    kept: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// A table of `names` expecting about `expected_rows` rows. Every `csv_stride`-th row goes
+    /// to the CSV file at `path` (none if `path` is `None`).
+    pub fn new(
+        names: Vec<&'static str>,
+        path: Option<&Path>,
+        expected_rows: u64,
+        csv_stride: u64,
+    ) -> Result<Self> {
+        let csv = match path {
+            Some(p) => Some(CsvLog::create(p, &names)?),
+            None => None,
+        };
+        let keep_stride = expected_rows.div_ceil(KEEP_ROWS).max(1);
+        let kept = names
+            .iter()
+            .map(|_| Vec::with_capacity((expected_rows / keep_stride + 1) as usize))
+            .collect();
+        Ok(Table {
+            names,
+            csv,
+            csv_stride: csv_stride.max(1),
+            keep_stride,
+            rows: 0,
+            kept,
+        })
+    }
+
+    /// Appends one row (`values` in column order).
+    pub fn push(&mut self, values: &[f64]) -> Result<()> {
+        if self.rows % self.csv_stride == 0
+            && let Some(csv) = &mut self.csv
+        {
+            csv.row(values)?;
+        }
+        if self.rows % self.keep_stride == 0 {
+            for (col, v) in self.kept.iter_mut().zip(values) {
+                col.push(*v);
+            }
+        }
+        self.rows += 1;
+        Ok(())
+    }
+
+    /// The kept copy of column `name` (empty if there is no such column).
+    pub fn column(&self, name: &str) -> &[f64] {
+        self.names
+            .iter()
+            .position(|n| *n == name)
+            .and_then(|i| self.kept.get(i))
+            .map(Vec::as_slice)
+            .unwrap_or(&[])
+    }
+
+    /// Flushes the CSV file.
+    pub fn finish(&mut self) -> Result<()> {
+        if let Some(csv) = self.csv.take() {
+            csv.finish()?;
+        }
+        Ok(())
+    }
+}

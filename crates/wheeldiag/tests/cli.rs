@@ -1,0 +1,250 @@
+//! Every test of the `wheeldiag` command line, in one integration-test binary (one link).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn wheeldiag(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wheeldiag"))
+        .args(args)
+        .output()
+        .expect("wheeldiag runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("wd-cli-{}-{name}", std::process::id()));
+    if d.exists() {
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const SHORT: &str = r#"
+name = "short-drive"
+duration = 0.5
+seed = 3
+
+[initial]
+vx = 10.0
+
+[driver]
+throttle = 0.3
+steer = 0.01
+
+[[fault]]
+target = "sensor.yaw_rate"
+kind = "offset"
+value = 0.05
+start = 0.2
+end = 0.3
+"#;
+
+#[test]
+fn simulate_writes_trace_plots_diagnosis_and_recording() {
+    let dir = scratch("sim");
+    let scenario = write(&dir, "s.toml", SHORT);
+    let out = dir.join("out");
+    let o = wheeldiag(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--record",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let diag: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(diag["schema"], "wheeldiag.diagnosis.v1");
+    assert_eq!(diag["scenario"], "short-drive");
+    assert_eq!(diag["duration"], 0.5);
+    assert!(diag["events"].is_array());
+
+    for png in [
+        "vehicle.png",
+        "wheels.png",
+        "torques.png",
+        "motor_fl.png",
+        "motor_rr.png",
+    ] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{png}");
+    }
+
+    let vehicle = std::fs::read_to_string(out.join("record/vehicle.csv")).unwrap();
+    let mut lines = vehicle.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,ax,ay,yaw_rate,vx,vx_gps,steer,omega_fl,omega_fr,omega_rl,omega_rr,\
+         torque_cmd_fl,torque_cmd_fr,torque_cmd_rl,torque_cmd_rr"
+    );
+    assert_eq!(lines.count(), 500, "1 kHz for 0.5 s");
+    let motor = std::fs::read_to_string(out.join("record/motor_fl.csv")).unwrap();
+    let mut lines = motor.lines();
+    assert_eq!(lines.next().unwrap(), "t,ia,ib,theta,omega_r,vd,vq");
+    assert_eq!(lines.count(), 10_000, "20 kHz for 0.5 s");
+    let meta: toml::Table =
+        toml::from_str(&std::fs::read_to_string(out.join("record/meta.toml")).unwrap()).unwrap();
+    assert_eq!(meta["kind"].as_str(), Some("vehicle"));
+    assert_eq!(meta["park"].as_str(), Some("q-on-a"));
+    assert_eq!(meta["vehicle"]["preset"].as_str(), Some("e-class-sedan"));
+    assert_eq!(meta["motor"]["preset"].as_str(), Some("ac6-100kw-ipmsm"));
+
+    // The GPS column is empty until the first fix arrives, then filled.
+    let first_row = vehicle.lines().nth(1).unwrap();
+    assert_eq!(first_row.split(',').nth(5), Some(""));
+    let last_row = vehicle.lines().last().unwrap();
+    assert!(last_row.split(',').nth(5).unwrap().parse::<f64>().is_ok());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn the_same_scenario_and_seed_give_identical_bytes() {
+    let dir = scratch("det");
+    let scenario = write(&dir, "s.toml", SHORT);
+    let run = |name: &str| {
+        let out = dir.join(name);
+        let o = wheeldiag(&[
+            "simulate",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--record",
+            "--no-plots",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let (a, b) = (run("a"), run("b"));
+    for f in [
+        "trace/vehicle.csv",
+        "trace/motor_rl.csv",
+        "record/vehicle.csv",
+        "record/motor_fr.csv",
+        "diagnosis.json",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // A different seed changes the noise.
+    let other = write(&dir, "s2.toml", &SHORT.replace("seed = 3", "seed = 4"));
+    let out = dir.join("c");
+    let o = wheeldiag(&[
+        "simulate",
+        other.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--record",
+        "--no-plots",
+    ]);
+    assert!(o.status.success());
+    assert_ne!(
+        std::fs::read(a.join("record/vehicle.csv")).unwrap(),
+        std::fs::read(out.join("record/vehicle.csv")).unwrap()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Runs a bad scenario: must fail, name the expected words on stderr, and leave no output.
+fn rejects(name: &str, text: &str, expect: &[&str]) {
+    let dir = scratch(name);
+    let scenario = write(&dir, "bad.toml", text);
+    let out = dir.join("out");
+    let o = wheeldiag(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{name}: accepted");
+    for e in expect {
+        assert!(err.contains(e), "{name}: {e:?} not in {err:?}");
+    }
+    assert!(!out.exists(), "{name}: output folder left behind");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 1, "{name}: {left:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_scenarios_fail_with_key_value_and_line_and_leave_nothing() {
+    rejects(
+        "unknown-key",
+        &SHORT.replace("seed = 3", "seed = 3\nsped = 2"),
+        &["line 5", "sped"],
+    );
+    rejects(
+        "wrong-type",
+        &SHORT.replace("duration = 0.5", "duration = \"long\""),
+        &["line 3"],
+    );
+    rejects(
+        "negative-duration",
+        &SHORT.replace("duration = 0.5", "duration = -2.0"),
+        &["line 3", "duration", "-2"],
+    );
+    rejects(
+        "end-before-start",
+        &SHORT.replace("end = 0.3", "end = 0.1"),
+        &["line 18", "fault[1].end", "0.1"],
+    );
+    rejects(
+        "throttle",
+        &SHORT.replace("throttle = 0.3", "throttle = 1.3"),
+        &["line 10", "driver.throttle", "1.3"],
+    );
+    rejects(
+        "target",
+        &SHORT.replace("sensor.yaw_rate", "sensor.yaw"),
+        &["line 14", "fault[1].target", "sensor.yaw"],
+    );
+    rejects(
+        "kind",
+        &SHORT.replace("\"offset\"", "\"jitter\""),
+        &["line 15", "fault[1].kind", "jitter"],
+    );
+    rejects(
+        "preset-override",
+        &format!("{SHORT}\n[vehicle]\nmass = -5.0\n"),
+        &["line 21", "vehicle.mass", "-5"],
+    );
+    rejects(
+        "unknown-override",
+        &format!("{SHORT}\n[motor]\nresistance = 1.0\n"),
+        &["line 21", "motor.resistance"],
+    );
+}
+
+#[test]
+fn presets_lists_every_parameter_with_unit_and_source() {
+    let o = wheeldiag(&["presets"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for want in [
+        "e-class-sedan",
+        "ac6-100kw-ipmsm",
+        "lab-pmsm",
+        "production",
+        "0.008296",
+        "Table 4",
+    ] {
+        assert!(text.contains(want), "{want} missing from presets listing");
+    }
+    let o = wheeldiag(&["presets", "nope"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope"));
+}
