@@ -2,9 +2,10 @@
 //! command of the four drives (equal at all wheels) and the steering angle, at the vehicle rate.
 //!
 //! - `throttle = u`: `T_cmd = u · T_avail(ω)`, the fraction `u` of what the drives can deliver at
-//!   the current speed. Regenerative braking (`u < 0`) fades out linearly below
-//!   [`REGEN_FADE_SPEED`], as production EVs blend regeneration out near standstill: the car
-//!   stops on rolling resistance and never reverses.
+//!   the current speed. Regenerative braking (`u < 0`) fades out linearly between
+//!   [`REGEN_FADE_SPEED`] and [`REGEN_OFF_SPEED`], as production EVs blend regeneration out near
+//!   standstill: the car stops on rolling resistance and never reverses, even though the
+//!   measured speed it acts on is noisy around zero.
 //! - `speed = v_ref(t)`: a PI speed controller on the measured speed signal with road-load
 //!   feed-forward, within the drives' limits (anti-windup by conditional integration).
 //!
@@ -13,8 +14,16 @@
 
 use crate::scenario::{DriverSpec, Longitudinal, Signal};
 
-/// Below this measured speed (m/s) regenerative torque fades linearly to zero (≈ 7 km/h).
+/// Below this measured speed (m/s) regenerative torque fades linearly (≈ 7 km/h).
 pub const REGEN_FADE_SPEED: f64 = 2.0;
+/// At and below this measured speed (m/s) there is no regenerative torque (≈ 1 km/h, well
+/// above the speed signal's noise).
+pub const REGEN_OFF_SPEED: f64 = 0.3;
+
+/// Share of the regenerative torque left at measured speed `v` (m/s).
+fn regen_fade(v: f64) -> f64 {
+    ((v - REGEN_OFF_SPEED) / (REGEN_FADE_SPEED - REGEN_OFF_SPEED)).clamp(0.0, 1.0)
+}
 /// Speed controller: proportional gain on the speed error, (m/s²)/(m/s). With the integral
 /// gain it gives a closed loop of about 1.3 s time constant, a comfortable cruise control.
 pub const SPEED_KP: f64 = 0.8;
@@ -78,11 +87,7 @@ impl Driver {
         let torque = match &self.longitudinal {
             Longitudinal::Throttle(u) => {
                 let u = u.at(t).clamp(-1.0, 1.0);
-                let fade = if u < 0.0 {
-                    (v / REGEN_FADE_SPEED).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
+                let fade = if u < 0.0 { regen_fade(v) } else { 1.0 };
                 u * t_avail * fade
             }
             Longitudinal::Speed(target) => self.speed_control(target.at(t), v, t_avail),
@@ -111,7 +116,7 @@ impl Driver {
         }
         let mut torque = per_wheel(force(self.integral)).clamp(-t_avail, t_avail);
         if torque < 0.0 {
-            torque *= (v / REGEN_FADE_SPEED).clamp(0.0, 1.0);
+            torque *= regen_fade(v);
         }
         torque
     }
@@ -157,7 +162,9 @@ mod tests {
             1e-3,
         );
         assert!((d.command(0.0, 20.0, 200.0).torque + 100.0).abs() < 1e-12);
-        assert!((d.command(0.0, 1.0, 200.0).torque + 50.0).abs() < 1e-12);
+        let mid = 0.5 * (REGEN_FADE_SPEED + REGEN_OFF_SPEED);
+        assert!((d.command(0.0, mid, 200.0).torque + 50.0).abs() < 1e-9);
+        assert_eq!(d.command(0.0, REGEN_OFF_SPEED, 200.0).torque, 0.0);
         assert_eq!(d.command(0.0, 0.0, 200.0).torque, 0.0);
         assert_eq!(d.command(0.0, -0.5, 200.0).torque, 0.0);
     }
@@ -201,8 +208,8 @@ mod tests {
             veh(),
             1e-3,
         );
-        d.command(0.0, 1.0, 100.0);
+        d.command(0.0, 10.0, 100.0);
         let c = d.command(0.001, f64::NAN, 100.0);
-        assert!((c.torque + 50.0).abs() < 1e-12);
+        assert!((c.torque + 100.0).abs() < 1e-12);
     }
 }

@@ -2,7 +2,7 @@
 //! and voltages, with the scenario's fault windows shaded.
 
 use crate::collect::Collector;
-use crate::plot::{Figure, Panel, Series, render_png};
+use crate::plot::{Figure, Panel, Series, line_color, render_png};
 use crate::table::Table;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
@@ -28,22 +28,34 @@ fn save(fig: &Figure<'_>, dir: &Path, name: &str) -> Result<PathBuf> {
     Ok(path)
 }
 
-/// A panel of the columns `names` of `table` against its `t`, labelled by `labels`; the
-/// columns starting with `m_` or `torque_cmd` are measurements and commands, drawn dashed.
+/// A panel of the columns `names` of `table` against its `t`, labelled by `labels`. Columns
+/// starting with `m_` (measured), ending in `_ref` or naming the torque command are drawn
+/// dashed, and first, so that the true signal stays visible on top of its noisy measurement.
 fn panel<'a>(table: &'a Table, title: &str, y_label: &str, names: &[(&str, &str)]) -> Panel<'a> {
     let t = table.column("t");
-    names
-        .iter()
-        .fold(Panel::new(title, y_label), |p, (col, label)| {
-            let y = table.column(col);
-            let dashed =
-                col.starts_with("m_") || col.ends_with("_ref") || col.starts_with("torque_cmd");
-            p.with(if dashed {
-                Series::dashed(*label, t, y)
-            } else {
-                Series::solid(*label, t, y)
-            })
-        })
+    let dashed =
+        |col: &str| col.starts_with("m_") || col.ends_with("_ref") || col.starts_with("torque_cmd");
+    let series = |(col, label): &(&str, &str)| {
+        let y = table.column(col);
+        if dashed(col) {
+            Series::dashed(*label, t, y)
+        } else {
+            Series::solid(*label, t, y)
+        }
+    };
+    let mut p = Panel::new(title, y_label);
+    for (i, n) in names.iter().enumerate() {
+        // Colours follow the order of `names`, drawing order puts dashed series first.
+        if dashed(n.0) {
+            p = p.with(series(n).with_color(line_color(i)));
+        }
+    }
+    for (i, n) in names.iter().enumerate() {
+        if !dashed(n.0) {
+            p = p.with(series(n).with_color(line_color(i)));
+        }
+    }
+    p
 }
 
 /// `(column, label)` of one quantity at the four wheels, e.g. `omega_fl` labelled `FL`.
