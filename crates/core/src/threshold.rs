@@ -24,7 +24,7 @@
 //!
 //! In fixed mode the threshold is the constant `fixed_j` instead.
 
-use crate::math::filter::{HighPass, LowPass};
+use crate::math::filter::{HighPass, LowPass, all_finite, pole};
 
 /// The constants of one residual's threshold (see the module formula).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -79,6 +79,100 @@ impl ExcitationFilter {
             };
         }
         self.last
+    }
+}
+
+/// The filters of `N` exciting inputs with common `T2`, `T3`, updated together: lane `i`
+/// behaves exactly as an [`ExcitationFilter`] fed with `u[i]` (the first finite input
+/// initialises its three filters, a non-finite input holds them), in one branch-free pass over
+/// the lanes once all are initialised.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExcitationBank<const N: usize> {
+    a_hp: f64,
+    a_lp: f64,
+    /// State of the low-pass inside each high-pass.
+    hp_state: [f64; N],
+    level: [f64; N],
+    dynamic: [f64; N],
+    primed: [bool; N],
+    all_primed: bool,
+}
+
+impl<const N: usize> ExcitationBank<N> {
+    /// Filters with high-pass `t_hp` (T2, s) and smoothing `t_lp` (T3, s) at step `dt` (s).
+    pub fn new(dt: f64, t_hp: f64, t_lp: f64) -> Self {
+        ExcitationBank {
+            a_hp: pole(dt, t_hp),
+            a_lp: pole(dt, t_lp),
+            hp_state: [0.0; N],
+            level: [0.0; N],
+            dynamic: [0.0; N],
+            primed: [false; N],
+            all_primed: false,
+        }
+    }
+
+    /// Feeds one sample per input.
+    #[inline]
+    pub fn update(&mut self, u: &[f64; N]) {
+        if !(self.all_primed && all_finite(u)) {
+            self.prime(u);
+            return;
+        }
+        let (a_hp, a_lp) = (self.a_hp, self.a_lp);
+        let lanes = self
+            .hp_state
+            .iter_mut()
+            .zip(self.level.iter_mut())
+            .zip(self.dynamic.iter_mut());
+        for (((s, l), d), u) in lanes.zip(u) {
+            let h = libm::fabs(u - *s);
+            let m = libm::fabs(*u);
+            *s = u + a_hp * (*s - u);
+            *l = m + a_lp * (*l - m);
+            *d = h + a_lp * (*d - h);
+        }
+    }
+
+    /// The update lane by lane ([`ExcitationFilter::update`]): while some lane has not seen a
+    /// finite input yet, or when an input is not finite.
+    #[cold]
+    fn prime(&mut self, u: &[f64; N]) {
+        let lanes = self
+            .hp_state
+            .iter_mut()
+            .zip(self.level.iter_mut())
+            .zip(self.dynamic.iter_mut().zip(self.primed.iter_mut()));
+        for (((s, l), (d, p)), u) in lanes.zip(u) {
+            if !u.is_finite() {
+                continue;
+            }
+            let m = libm::fabs(*u);
+            if *p {
+                let hm = libm::fabs(u - *s);
+                *s = u + self.a_hp * (*s - u);
+                *l = m + self.a_lp * (*l - m);
+                *d = hm + self.a_lp * (*d - hm);
+            } else {
+                *s = *u;
+                *l = m;
+                *d = 0.0;
+                *p = true;
+            }
+        }
+        self.all_primed = self.primed.iter().all(|p| *p);
+    }
+
+    /// The excitation of input `i` (default for an out-of-range `i`).
+    #[inline]
+    pub fn get(&self, i: usize) -> Excitation {
+        match (self.level.get(i), self.dynamic.get(i)) {
+            (Some(level), Some(dynamic)) => Excitation {
+                level: *level,
+                dynamic: *dynamic,
+            },
+            _ => Excitation::default(),
+        }
     }
 }
 
@@ -149,5 +243,36 @@ mod tests {
         f.update(3.0);
         let e = f.update(3.0);
         assert_eq!(f.update(f64::NAN), e);
+    }
+
+    #[test]
+    fn the_bank_equals_single_filters_bit_for_bit() {
+        let mut bank = ExcitationBank::<3>::new(1e-3, 0.1, 0.3);
+        let mut one = [ExcitationFilter::new(1e-3, 0.1, 0.3); 3];
+        let mut seed = 11u64;
+        for k in 0..5000 {
+            let mut u = [0.0; 3];
+            for (i, v) in u.iter_mut().enumerate() {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                *v = ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 40.0 * (i + 1) as f64;
+                // Lane 1 starts missing; random dropouts later.
+                if (i == 1 && k < 7) || (seed >> 59) == 0 {
+                    *v = f64::NAN;
+                }
+            }
+            bank.update(&u);
+            for (i, (f, x)) in one.iter_mut().zip(u).enumerate() {
+                let e = f.update(x);
+                let b = bank.get(i);
+                assert_eq!(
+                    (b.level.to_bits(), b.dynamic.to_bits()),
+                    (e.level.to_bits(), e.dynamic.to_bits()),
+                    "{k} {i}"
+                );
+            }
+        }
+        assert_eq!(bank.get(3), Excitation::default());
     }
 }

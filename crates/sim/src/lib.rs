@@ -10,6 +10,7 @@ mod bench_run;
 pub mod drive;
 pub mod driver;
 pub mod fault;
+pub mod nominal;
 pub mod preset;
 pub mod run;
 pub mod scenario;

@@ -69,6 +69,20 @@ pub fn run(cli: Cli) -> Result<()> {
                     report.seconds,
                     r.duration / report.seconds.max(1e-9)
                 );
+                for e in &report.diagnosis.events {
+                    println!(
+                        "  {:8.3} s  {}{}{}",
+                        e.detected_at,
+                        e.fault,
+                        if e.tolerable { " (tolerable)" } else { "" },
+                        e.cleared_at
+                            .map(|c| format!(", cleared at {c:.3} s"))
+                            .unwrap_or_default()
+                    );
+                }
+                if report.diagnosis.events.is_empty() {
+                    println!("  no fault diagnosed");
+                }
                 println!("wrote {}", report.out.display());
             }
             Ok(())

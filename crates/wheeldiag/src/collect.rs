@@ -1,6 +1,7 @@
 //! The observer of a simulation run: writes the trace (true states beside measurements and
 //! commands) and, with `--record`, the measurement logs; keeps decimated columns for the plots.
 
+use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::record::CsvRecorder;
 use crate::table::Table;
 use anyhow::Result;
@@ -95,13 +96,21 @@ pub struct Collector {
     pub motors: Vec<Table>,
     /// `fl`.. or `bench`.
     pub motor_names: Vec<&'static str>,
+    /// The diagnosis of the run (vehicle scenarios).
+    pub diagnosis: Option<DiagnosisRun>,
     recorder: Option<CsvRecorder>,
     error: Option<anyhow::Error>,
 }
 
 impl Collector {
-    /// Opens the trace in `dir/trace/` and, if `record`, the logs in `dir/record/`.
-    pub fn new(scenario: &Scenario, dir: &Path, record: bool) -> Result<Self> {
+    /// Opens the trace in `dir/trace/` and, if `record`, the logs in `dir/record/`; runs the
+    /// diagnosis made by `diagnosis` (given the trace specification).
+    pub fn new(
+        scenario: &Scenario,
+        dir: &Path,
+        record: bool,
+        diagnosis: Option<&dyn Fn(&TraceSpec<'_>) -> Result<DiagnosisRun>>,
+    ) -> Result<Self> {
         let trace_dir = dir.join("trace");
         std::fs::create_dir_all(&trace_dir)?;
         let rates = scenario.rates;
@@ -141,10 +150,25 @@ impl Collector {
         } else {
             None
         };
+        let spec = TraceSpec {
+            dir: Some(&trace_dir),
+            vehicle_samples: if scenario.kind == ScenarioKind::Vehicle {
+                vehicle_rows
+            } else {
+                0
+            },
+            motor_samples: motor_rows,
+            motor_stride,
+        };
+        let diagnosis = match diagnosis {
+            Some(make) => Some(make(&spec)?),
+            None => None,
+        };
         Ok(Collector {
             vehicle,
             motors,
             motor_names,
+            diagnosis,
             recorder,
             error: None,
         })
@@ -239,6 +263,9 @@ impl Collector {
         if let Some(r) = &mut self.recorder {
             r.vehicle(s)?;
         }
+        if let Some(d) = &mut self.diagnosis {
+            d.vehicle_sample(s)?;
+        }
         Ok(())
     }
 
@@ -273,6 +300,9 @@ impl Collector {
         }
         if let Some(r) = &mut self.recorder {
             r.motor(i, s)?;
+        }
+        if let Some(d) = &mut self.diagnosis {
+            d.motor_sample(motor, s)?;
         }
         Ok(())
     }

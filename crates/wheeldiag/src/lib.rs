@@ -13,6 +13,7 @@
 pub mod cli;
 pub mod collect;
 pub mod csvlog;
+pub mod diagnose_run;
 pub mod diagnosis;
 pub mod figures;
 pub mod output;

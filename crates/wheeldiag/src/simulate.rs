@@ -2,11 +2,15 @@
 //! plots, `diagnosis.json` and (with `--record`) the measurement logs of `spec/channels.md`.
 
 use crate::collect::Collector;
+use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::diagnosis::DiagnosisFile;
 use crate::output::OutputDir;
 use anyhow::{Context, Result, anyhow};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use wheeldiag_core::integrated::DiagnoserConfig;
+use wheeldiag_core::motor::MotorModel;
+use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_sim::run::{RunSummary, run};
 use wheeldiag_sim::scenario::{Scenario, ScenarioKind, parse};
 use wheeldiag_sim::setup::Setup;
@@ -26,6 +30,12 @@ pub struct SimulateConfig {
     pub record: bool,
     /// Draw the PNG plots.
     pub plots: bool,
+    /// The diagnoser's nominal vehicle model (preset fit plus `[diagnosis] model.*`).
+    pub model: VehicleModelParams,
+    /// The diagnoser's nominal motor model.
+    pub motor_model: MotorModel,
+    /// The diagnoser's settings (`[diagnosis]`).
+    pub diagnosis: DiagnoserConfig,
 }
 
 /// Reads and validates a scenario file: every error names the file, line, key and value.
@@ -44,7 +54,14 @@ impl SimulateConfig {
         let out = out
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+        let mut model = wheeldiag_sim::nominal::vehicle_model(&setup.vehicle, &setup.motor);
+        let mut diagnosis = DiagnoserConfig::default();
+        crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis)
+            .map_err(|e| anyhow!("{}: {e}", path.display()))?;
         Ok(SimulateConfig {
+            motor_model: crate::diagnose_run::motor_model(&setup.motor),
+            model,
+            diagnosis,
             path: path.to_path_buf(),
             scenario,
             setup,
@@ -66,6 +83,8 @@ pub struct SimulateReport {
     pub out: PathBuf,
     /// Plot files, relative to `out`.
     pub plots: Vec<PathBuf>,
+    /// The diagnosis written to `diagnosis.json`.
+    pub diagnosis: DiagnosisFile,
 }
 
 /// Writes `meta.toml` of a recording: the hardware tables of the scenario (spec/channels.md).
@@ -110,7 +129,22 @@ fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
 pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     let out = OutputDir::create(&cfg.out)?;
     let dir = out.path().to_path_buf();
-    let mut collector = Collector::new(&cfg.scenario, &dir, cfg.record)?;
+    let vehicle_dt = 1.0 / cfg.scenario.rates.vehicle;
+    let motor_dt = 1.0 / cfg.scenario.rates.motor_control;
+    let make = |trace: &TraceSpec<'_>| match cfg.scenario.kind {
+        ScenarioKind::Vehicle => DiagnosisRun::vehicle(
+            cfg.model,
+            cfg.motor_model,
+            cfg.diagnosis,
+            vehicle_dt,
+            motor_dt,
+            trace,
+        ),
+        ScenarioKind::MotorBench => {
+            DiagnosisRun::bench(cfg.motor_model, cfg.diagnosis, motor_dt, trace)
+        }
+    };
+    let mut collector = Collector::new(&cfg.scenario, &dir, cfg.record, Some(&make))?;
     let started = Instant::now();
     let summary = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
@@ -118,7 +152,11 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     if cfg.record {
         write_meta(&dir.join("record"), &cfg.scenario)?;
     }
-    let diagnosis = DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, Vec::new());
+    let events = match &mut collector.diagnosis {
+        Some(d) => d.finish()?,
+        None => Vec::new(),
+    };
+    let diagnosis = DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, events);
     std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;
     let plots = if cfg.plots {
@@ -135,5 +173,6 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
         seconds,
         out,
         plots,
+        diagnosis,
     })
 }

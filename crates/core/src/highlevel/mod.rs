@@ -30,7 +30,7 @@ use crate::isolation::matrix::{COLUMNS, SignatureMatrix, TABLE2};
 use crate::residual::inputs::InputConditioner;
 use crate::residual::{COUNT, ResidualGenerator, ResidualValues, excitation};
 use crate::sample::VehicleSample;
-use crate::threshold::ExcitationFilter;
+use crate::threshold::ExcitationBank;
 use crate::vehicle::VehicleModelParams;
 
 /// A fault id of the high level: a target of the matrix, or `unknown` (`diagnosis.json`).
@@ -81,12 +81,21 @@ pub struct HighLevelDiagnoser {
     thresholds: [crate::threshold::ThresholdConstants; COUNT],
     inputs: InputConditioner,
     residuals: ResidualGenerator,
-    excitation: [ExcitationFilter; excitation::COUNT],
+    excitation: ExcitationBank<{ excitation::COUNT }>,
     events: EventManager<HighLevelFault, SLOTS>,
     /// Slots with an event in progress (bit k = slot k).
     failed: u16,
+    /// Slots whose debouncer is passed and holds no event (bit k = slot k): a PrePassed or
+    /// NotEvaluable report leaves them unchanged, so they are reported to only on PreFailed.
+    settled: u16,
+    /// The isolation decision of the last step and what it was computed from
+    /// (`over`, `evaluable`, `failed`); the decision is a function of those three.
+    decided: Option<((u16, u16, u16), Isolation)>,
     out: HighLevelOutput,
 }
+
+/// Every slot's bit.
+const ALL_SLOTS: u16 = (1 << SLOTS) - 1;
 
 impl HighLevelDiagnoser {
     /// A diagnoser with nominal model `model` and settings `config` for samples every `dt` (s).
@@ -119,10 +128,11 @@ impl HighLevelDiagnoser {
             thresholds: config.thresholds,
             inputs: InputConditioner::new(recovery, config.spike_median),
             residuals: ResidualGenerator::new(model, config.residual, dt),
-            excitation: [ExcitationFilter::new(dt, config.threshold_t_hp, config.threshold_t_lp);
-                excitation::COUNT],
+            excitation: ExcitationBank::new(dt, config.threshold_t_hp, config.threshold_t_lp),
             events: EventManager::new(params, ids),
             failed: 0,
+            settled: ALL_SLOTS,
+            decided: None,
             out: HighLevelOutput {
                 t: 0.0,
                 values: ResidualValues::default(),
@@ -171,89 +181,123 @@ impl HighLevelDiagnoser {
         self.residuals.step(&x, &mut out.values);
         let v = &out.values;
 
-        let mut exc = [crate::threshold::Excitation::default(); excitation::COUNT];
-        for ((e, f), u) in exc
-            .iter_mut()
-            .zip(self.excitation.iter_mut())
-            .zip(&v.excitation)
-        {
-            *e = f.update(*u);
+        // Thresholds (fixed, or adaptive on the filtered exciting inputs).
+        if self.fixed {
+            for (th, c) in out.thresholds.iter_mut().zip(&self.thresholds) {
+                *th = c.fixed;
+            }
+        } else {
+            self.excitation.update(&v.excitation);
+            let per_residual = self.thresholds.iter().zip(excitation::OF_RESIDUAL);
+            for (th, (c, e)) in out.thresholds.iter_mut().zip(per_residual) {
+                *th = c.threshold(self.excitation.get(e), false);
+            }
         }
         let mut over = 0u16;
-        let per_residual = self.thresholds.iter().zip(excitation::OF_RESIDUAL);
-        for (j, ((c, e), (th, r))) in per_residual
-            .zip(out.thresholds.iter_mut().zip(&v.r))
-            .enumerate()
-        {
-            let ex = exc.get(e).copied().unwrap_or_default();
-            *th = c.threshold(ex, self.fixed);
+        for (j, (th, r)) in out.thresholds.iter().zip(&v.r).enumerate() {
             if libm::fabs(*r) > *th {
                 over |= 1 << j;
             }
         }
-        over &= v.evaluable;
-        out.over = over;
         let evaluable = v.evaluable;
-        let mut decision = isolate(&TABLE2, over, evaluable);
-        // Hysteresis: a confirmed fault whose column still contains every residual over
-        // threshold keeps explaining them, so the decaying tail of its residuals (a subset of its
-        // column) is not re-isolated as a smaller column.
-        if over != 0 && self.failed != 0 {
-            let mut sticky = 0u16;
-            for (c, col) in TABLE2.columns.iter().enumerate() {
-                if self.failed & (1 << c) != 0 && over & !col == 0 {
-                    sticky |= 1 << c;
-                }
+        over &= evaluable;
+        out.over = over;
+
+        let key = (over, evaluable, self.failed);
+        let decision = match self.decided {
+            Some((k, d)) if k == key => d,
+            _ => {
+                let d = decide(over, evaluable, self.failed);
+                self.decided = Some((key, d));
+                d
             }
-            if sticky.count_ones() == 1 {
-                let c = sticky.trailing_zeros() as usize;
-                if let Some(t) = TABLE2.targets.get(c) {
-                    decision = Isolation::Isolated {
-                        column: c as u8,
-                        target: *t,
-                    };
-                }
-            }
-        }
+        };
         out.decision = decision;
 
         let (chosen, candidates) = match decision {
-            Isolation::NoFault => (None, 0u16),
-            Isolation::Isolated { column, .. } => (Some(usize::from(column)), 0),
-            Isolation::Unknown { candidates } => (None, candidates),
+            Isolation::NoFault => (0u16, 0u16),
+            Isolation::Isolated { column, .. } => (1 << column, 0),
+            Isolation::Unknown { candidates } => (1 << UNKNOWN_SLOT, candidates),
         };
+        out.changes.clear();
+        // Only slots that can change: not settled, or about to get PreFailed. Ascending slot
+        // order, so that the changes come in slot order.
+        let mut work = (!self.settled | chosen) & ALL_SLOTS;
+        if work == 0 {
+            return &self.out;
+        }
+        let pass_threshold = self.events.params().pass_threshold;
         let mut ctx = EventContext {
             t: s.t,
             residuals: u32::from(over),
             candidates: 0,
             tolerable: false,
         };
-        out.changes.clear();
-        for (c, col) in TABLE2.columns.iter().enumerate() {
-            let report = if chosen == Some(c) {
+        while work != 0 {
+            let c = work.trailing_zeros() as usize;
+            work &= work - 1;
+            let bit = 1u16 << c;
+            let report = if c == UNKNOWN_SLOT {
+                ctx.candidates = u32::from(candidates);
+                if chosen & bit != 0 {
+                    Report::PreFailed
+                } else {
+                    Report::PrePassed
+                }
+            } else if chosen & bit != 0 {
                 Report::PreFailed
-            } else if candidates & (1 << c) != 0 || col & evaluable != *col {
-                Report::NotEvaluable
             } else {
-                Report::PrePassed
+                let col = TABLE2.columns.get(c).copied().unwrap_or(0);
+                if candidates & bit != 0 || col & evaluable != col {
+                    Report::NotEvaluable
+                } else {
+                    Report::PrePassed
+                }
             };
             if let Some(ch) = self.events.report(c, report, &ctx) {
-                self.failed ^= 1 << c;
+                self.failed ^= bit;
                 out.changes.push(ch);
             }
-        }
-        let unknown = if matches!(decision, Isolation::Unknown { .. }) {
-            Report::PreFailed
-        } else {
-            Report::PrePassed
-        };
-        ctx.candidates = u32::from(candidates);
-        if let Some(ch) = self.events.report(UNKNOWN_SLOT, unknown, &ctx) {
-            self.failed ^= 1 << UNKNOWN_SLOT;
-            out.changes.push(ch);
+            let settled = self
+                .events
+                .debouncer(c)
+                .is_some_and(|d| !d.is_failed() && d.counter() <= pass_threshold);
+            if settled {
+                self.settled |= bit;
+            } else {
+                self.settled &= !bit;
+            }
         }
         &self.out
     }
+}
+
+/// The isolation decision for the residuals `over` threshold among the `evaluable` ones, with
+/// the slots `failed` holding an event: [`isolate`] by Table 2, then the hysteresis of the
+/// module doc.
+fn decide(over: u16, evaluable: u16, failed: u16) -> Isolation {
+    let mut decision = isolate(&TABLE2, over, evaluable);
+    // Hysteresis: a confirmed fault whose column still contains every residual over
+    // threshold keeps explaining them, so the decaying tail of its residuals (a subset of its
+    // column) is not re-isolated as a smaller column.
+    if over != 0 && failed != 0 {
+        let mut sticky = 0u16;
+        for (c, col) in TABLE2.columns.iter().enumerate() {
+            if failed & (1 << c) != 0 && over & !col == 0 {
+                sticky |= 1 << c;
+            }
+        }
+        if sticky.count_ones() == 1 {
+            let c = sticky.trailing_zeros() as usize;
+            if let Some(t) = TABLE2.targets.get(c) {
+                decision = Isolation::Isolated {
+                    column: c as u8,
+                    target: *t,
+                };
+            }
+        }
+    }
+    decision
 }
 
 #[cfg(test)]

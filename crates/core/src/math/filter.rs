@@ -5,6 +5,21 @@
 //! None of them accepts a non-finite input: `update` with `NaN` or ±∞ keeps the state and
 //! returns the last output, so a dropout cannot poison a filter (the caller flags the sample).
 
+/// Whether every value is finite: `0 · x` is `±0` for finite `x` and `NaN` for `±∞` and `NaN`,
+/// and a sum is `NaN` if any term is. Branch-free, so that the banks below can test all lanes at
+/// once and then update them without a select per lane.
+#[inline(always)]
+pub fn all_finite<const N: usize>(x: &[f64; N]) -> bool {
+    let mut acc = [0.0f64; 2];
+    for pair in x.chunks(2) {
+        for (a, v) in acc.iter_mut().zip(pair) {
+            *a += 0.0 * v;
+        }
+    }
+    let [a, b] = acc;
+    a + b == 0.0
+}
+
 /// Low-pass `1 / (T s + 1)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LowPass {
@@ -13,9 +28,10 @@ pub struct LowPass {
     primed: bool,
 }
 
-/// `exp(-dt/T)` with `T <= 0` meaning "no filter" (a = 0).
+/// The discrete pole `exp(-dt/T)` of a first-order lag of time constant `T` (s) sampled every
+/// `dt` (s), with `T <= 0` meaning "no filter" (a = 0).
 #[inline]
-fn pole(dt: f64, time_constant: f64) -> f64 {
+pub fn pole(dt: f64, time_constant: f64) -> f64 {
     if time_constant > 0.0 && dt > 0.0 {
         libm::exp(-dt / time_constant)
     } else {
@@ -142,6 +158,113 @@ impl Derivative {
     }
 }
 
+/// `N` low-passes of one time constant updated together. Lane `i` behaves exactly as a
+/// [`LowPass`] fed with `x[i]` (its first finite input initialises it, a non-finite input holds
+/// it), but once every lane is initialised an update is one branch-free pass over the lanes
+/// that the compiler vectorises.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LowPassBank<const N: usize> {
+    a: f64,
+    y: [f64; N],
+    primed: [bool; N],
+    all_primed: bool,
+}
+
+impl<const N: usize> LowPassBank<N> {
+    /// `N` low-passes of time constant `time_constant` (s) sampled every `dt` (s).
+    pub fn new(dt: f64, time_constant: f64) -> Self {
+        LowPassBank {
+            a: pole(dt, time_constant),
+            y: [0.0; N],
+            primed: [false; N],
+            all_primed: false,
+        }
+    }
+
+    /// Feeds one sample per lane, returns the filtered values.
+    #[inline]
+    pub fn update(&mut self, x: &[f64; N]) -> [f64; N] {
+        if self.all_primed && all_finite(x) {
+            let a = self.a;
+            for (y, x) in self.y.iter_mut().zip(x) {
+                *y = x + a * (*y - x);
+            }
+        } else {
+            self.prime(x);
+        }
+        self.y
+    }
+
+    /// The update lane by lane ([`LowPass::update`]): while some lane has not seen a finite
+    /// input yet, or when an input is not finite.
+    #[cold]
+    fn prime(&mut self, x: &[f64; N]) {
+        for ((y, p), x) in self.y.iter_mut().zip(self.primed.iter_mut()).zip(x) {
+            if !x.is_finite() {
+                continue;
+            }
+            *y = if *p { x + self.a * (*y - x) } else { *x };
+            *p = true;
+        }
+        self.all_primed = self.primed.iter().all(|p| *p);
+    }
+
+    /// The last outputs.
+    #[inline]
+    pub fn values(&self) -> &[f64; N] {
+        &self.y
+    }
+}
+
+/// `N` filtered derivatives of one time constant updated together; lane `i` behaves exactly as
+/// a [`Derivative`] fed with `x[i]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DerivativeBank<const N: usize> {
+    lp: LowPassBank<N>,
+    time_constant: f64,
+    y: [f64; N],
+}
+
+impl<const N: usize> DerivativeBank<N> {
+    /// `N` filtered derivatives of time constant `time_constant` (s) sampled every `dt` (s).
+    pub fn new(dt: f64, time_constant: f64) -> Self {
+        let one = Derivative::new(dt, time_constant);
+        DerivativeBank {
+            lp: LowPassBank {
+                a: one.lp.a,
+                ..LowPassBank::new(dt, time_constant)
+            },
+            time_constant: one.time_constant,
+            y: [0.0; N],
+        }
+    }
+
+    /// Feeds one sample per lane, returns the filtered derivatives (input unit per second).
+    #[inline]
+    pub fn update(&mut self, x: &[f64; N]) -> [f64; N] {
+        let lp = self.lp.update(x);
+        let tc = self.time_constant;
+        if all_finite(x) {
+            for ((y, x), l) in self.y.iter_mut().zip(x).zip(&lp) {
+                *y = (x - l) / tc;
+            }
+        } else {
+            for ((y, x), l) in self.y.iter_mut().zip(x).zip(&lp) {
+                if x.is_finite() {
+                    *y = (x - l) / tc;
+                }
+            }
+        }
+        self.y
+    }
+
+    /// The last outputs.
+    #[inline]
+    pub fn values(&self) -> &[f64; N] {
+        &self.y
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -190,5 +313,40 @@ mod tests {
         let mut d = Derivative::new(1e-3, 0.01);
         d.update(1.0);
         assert!(d.update(f64::NAN).is_finite());
+    }
+
+    #[test]
+    fn banks_equal_their_scalar_filters_bit_for_bit() {
+        let (dt, tc) = (1e-3, 0.02);
+        let mut bank = LowPassBank::<3>::new(dt, tc);
+        let mut dbank = DerivativeBank::<3>::new(dt, tc);
+        let mut one = [LowPass::new(dt, tc); 3];
+        let mut done = [Derivative::new(dt, tc); 3];
+        let mut seed = 3u64;
+        for k in 0..5000 {
+            let mut x = [0.0; 3];
+            for (i, v) in x.iter_mut().enumerate() {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                *v = (seed >> 11) as f64 / (1u64 << 53) as f64 + i as f64;
+                // Lane 2 starts missing (its first finite input comes late); dropouts later.
+                if (i == 2 && k < 10) || (seed >> 59) == 0 {
+                    *v = if seed & 1 == 0 {
+                        f64::NAN
+                    } else {
+                        f64::INFINITY
+                    };
+                }
+            }
+            let y = bank.update(&x);
+            let d = dbank.update(&x);
+            for i in 0..3 {
+                assert_eq!(y[i].to_bits(), one[i].update(x[i]).to_bits(), "{k} {i}");
+                assert_eq!(d[i].to_bits(), done[i].update(x[i]).to_bits(), "{k} {i}");
+            }
+            assert_eq!(bank.values(), &y);
+            assert_eq!(dbank.values(), &d);
+        }
     }
 }

@@ -4,3 +4,4 @@
 pub mod angle;
 pub mod filter;
 pub mod park;
+pub mod tanh;

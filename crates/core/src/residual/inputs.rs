@@ -10,6 +10,7 @@
 //! the median of the last three samples is the middle one, a pure delay of one sample; all
 //! channels get the same delay, so the residuals stay consistent.
 
+use crate::math::filter::all_finite;
 use crate::sample::VehicleSample;
 
 /// Bits of the channel masks ([`ConditionedInputs::valid`], [`ConditionedInputs::usable`]).
@@ -88,24 +89,37 @@ pub struct ConditionedInputs {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct InputConditioner {
     held: [f64; CHANNELS],
-    prev: [[f64; 2]; CHANNELS],
+    /// The two samples before the current one of each channel (median); `prev[older]` is
+    /// the older one, which the current sample replaces.
+    prev: [[f64; CHANNELS]; 2],
+    older: usize,
+    /// Consecutive good samples, counted up to `recovery` (usable at `recovery`).
     good_for: [u32; CHANNELS],
     recovery: u32,
     median: bool,
     started: bool,
+    /// Every channel is usable (`good_for == recovery` everywhere): a sample with every
+    /// channel finite then changes no counter.
+    all_usable: bool,
 }
 
-/// The median of three finite numbers.
-#[inline]
+/// The median of three finite numbers: `c` clamped to `[min(a, b), max(a, b)]`, written as
+/// compare-and-select so that it vectorises (`minpd`/`maxpd`).
+#[inline(always)]
 fn median3(a: f64, b: f64, c: f64) -> f64 {
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-    if c < lo {
-        lo
-    } else if c > hi {
-        hi
-    } else {
-        c
-    }
+    let upper = if hi < c { hi } else { c };
+    if lo > upper { lo } else { upper }
+}
+
+/// The channels of a sample in bit order.
+#[inline(always)]
+fn channels(s: &VehicleSample) -> [f64; CHANNELS] {
+    let [o0, o1, o2, o3] = s.omega;
+    let [t0, t1, t2, t3] = s.torque_cmd;
+    [
+        s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, o0, o1, o2, o3, t0, t1, t2, t3,
+    ]
 }
 
 impl InputConditioner {
@@ -114,49 +128,45 @@ impl InputConditioner {
     pub fn new(recovery_samples: u32, median: bool) -> Self {
         InputConditioner {
             held: [0.0; CHANNELS],
-            prev: [[0.0; 2]; CHANNELS],
+            prev: [[0.0; CHANNELS]; 2],
+            older: 0,
             good_for: [0; CHANNELS],
             recovery: recovery_samples.max(1),
             median,
             started: false,
+            all_usable: false,
         }
     }
 
     /// Conditions one sample.
+    #[inline]
     pub fn condition(&mut self, s: &VehicleSample) -> ConditionedInputs {
-        let [o0, o1, o2, o3] = s.omega;
-        let [t0, t1, t2, t3] = s.torque_cmd;
-        let raw = [
-            s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, o0, o1, o2, o3, t0, t1, t2, t3,
-        ];
-        let (mut valid, mut usable) = (0u16, 0u16);
-        let mut v = [0.0; CHANNELS];
-        let first = !self.started;
-        self.started = true;
-        let state = self
-            .held
-            .iter_mut()
-            .zip(self.good_for.iter_mut())
-            .zip(self.prev.iter_mut());
-        for (bit, ((x, out), ((h, n), p))) in raw.iter().zip(v.iter_mut()).zip(state).enumerate() {
-            if x.is_finite() {
-                *h = *x;
-                *n = n.saturating_add(1);
-                valid |= 1 << bit;
-            } else {
-                *n = 0;
-            }
-            if *n >= self.recovery {
-                usable |= 1 << bit;
-            }
-            *out = if self.median {
-                let [a, b] = if first { [*h, *h] } else { *p };
-                *p = [b, *h];
-                median3(a, b, *h)
-            } else {
-                *h
-            };
+        let raw = channels(s);
+        let (valid, usable) = if self.all_usable && all_finite(&raw) {
+            // The common case: every channel good and usable, counters at the recovery count.
+            self.held = raw;
+            (channel::ALL, channel::ALL)
+        } else {
+            self.count(&raw)
+        };
+        if !self.started {
+            self.started = true;
+            self.prev = [self.held; 2];
         }
+        let v = if self.median {
+            let mut v = [0.0; CHANNELS];
+            let [p0, p1] = &self.prev;
+            for (((o, a), b), h) in v.iter_mut().zip(p0).zip(p1).zip(&self.held) {
+                *o = median3(*a, *b, *h);
+            }
+            if let Some(p) = self.prev.get_mut(self.older) {
+                *p = self.held;
+            }
+            self.older ^= 1;
+            v
+        } else {
+            self.held
+        };
         let [
             ax,
             ay,
@@ -186,6 +196,27 @@ impl InputConditioner {
             valid,
             usable,
         }
+    }
+
+    /// Holds the good values, counts good samples per channel; returns `(valid, usable)`.
+    #[cold]
+    fn count(&mut self, raw: &[f64; CHANNELS]) -> (u16, u16) {
+        let (mut valid, mut usable) = (0u16, 0u16);
+        let state = self.held.iter_mut().zip(self.good_for.iter_mut());
+        for (bit, (x, (h, n))) in raw.iter().zip(state).enumerate() {
+            if x.is_finite() {
+                *h = *x;
+                *n = (*n + 1).min(self.recovery);
+                valid |= 1 << bit;
+            } else {
+                *n = 0;
+            }
+            if *n >= self.recovery {
+                usable |= 1 << bit;
+            }
+        }
+        self.all_usable = usable == channel::ALL;
+        (valid, usable)
     }
 }
 

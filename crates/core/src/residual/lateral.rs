@@ -15,18 +15,19 @@
 //! (20) is singular (1/v_x); it then runs at the gate speed, so its states stay finite, and the
 //! caller marks r5-r7 not evaluable.
 
-use crate::math::filter::{Derivative, LowPass};
-use crate::vehicle::{Bicycle, VehicleModelParams};
+use crate::math::filter::{Derivative, LowPass, LowPassBank};
+use crate::vehicle::{Bicycle, BicycleCoefficients, VehicleModelParams};
 
 /// Estimator and filters of r5-r7.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LateralResiduals {
+    model: BicycleCoefficients,
     bicycle: Bicycle,
     steer_prev: Option<f64>,
-    r5: LowPass,
+    /// The low-passes of r5 and r7 (one time constant).
+    r5_r7: LowPassBank<2>,
     r6_model: LowPass,
     r6_accel: Derivative,
-    r7: LowPass,
 }
 
 /// What [`LateralResiduals::update`] returns.
@@ -45,15 +46,16 @@ pub struct LateralOutput {
 }
 
 impl LateralResiduals {
-    /// Filters: `tc` (s) for r6's derivative pair, `lateral_tc` (s) for r5 and r7.
-    pub fn new(dt: f64, tc: f64, lateral_tc: f64) -> Self {
+    /// Eq. (20) with the nominal parameters `p`; filters: `tc` (s) for r6's derivative pair,
+    /// `lateral_tc` (s) for r5 and r7.
+    pub fn new(p: &VehicleModelParams, dt: f64, tc: f64, lateral_tc: f64) -> Self {
         LateralResiduals {
+            model: BicycleCoefficients::new(p),
             bicycle: Bicycle::default(),
             steer_prev: None,
-            r5: LowPass::new(dt, lateral_tc),
+            r5_r7: LowPassBank::new(dt, lateral_tc),
             r6_model: LowPass::new(dt, tc),
             r6_accel: Derivative::new(dt, tc),
-            r7: LowPass::new(dt, lateral_tc),
         }
     }
 
@@ -62,7 +64,6 @@ impl LateralResiduals {
     #[inline]
     pub fn update(
         &mut self,
-        p: &VehicleModelParams,
         dt: f64,
         v_model: f64,
         ax: f64,
@@ -73,12 +74,17 @@ impl LateralResiduals {
     ) -> LateralOutput {
         let prev = self.steer_prev.unwrap_or(steer);
         self.steer_prev = Some(steer);
-        let [vy_dot, _] = self.bicycle.step(p, v_model, prev, steer, dt);
+        let [vy_dot, _] = self
+            .bicycle
+            .step_with(&self.model, v_model, prev, steer, dt);
         let (vy, yaw_est) = (self.bicycle.vy, self.bicycle.yaw_rate);
+        let [r5, r7] = self
+            .r5_r7
+            .update(&[yaw_rate - yaw_est, ay - vy_dot - yaw_rate * vx]);
         LateralOutput {
-            r5: self.r5.update(yaw_rate - yaw_est),
+            r5,
             r6: self.r6_model.update(ax + yaw_rate * vy) - self.r6_accel.update(vx),
-            r7: self.r7.update(ay - vy_dot - yaw_rate * vx),
+            r7,
             vy_est: vy,
             yaw_rate_est: yaw_est,
         }

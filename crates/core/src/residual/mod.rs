@@ -15,10 +15,11 @@ pub mod kx;
 pub mod lateral;
 pub mod wheel;
 
+use crate::math::tanh::tanh4;
 use crate::vehicle::VehicleModelParams;
-use crate::vehicle::load::wheel_loads;
+use crate::vehicle::load::LoadTransfer;
 use crate::vehicle::slip::{longitudinal_slips, wheel_centre_speeds};
-use crate::vehicle::wheel::rolling_resistance;
+use crate::vehicle::wheel::ROLLING_FADE_SPEED;
 use inputs::{ConditionedInputs, channel as ch};
 use kx::{KxEstimator, KxSettings};
 
@@ -147,11 +148,41 @@ pub struct ResidualValues {
     pub speed_ok: bool,
 }
 
+/// Factors of the models that depend on the parameters only, computed once (SI units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived {
+    half_tracks: [f64; 2],
+    loads: LoadTransfer,
+    /// `f_roll r_eff / ω_fade`: rolling-resistance moment per N of load per rad/s below the
+    /// fade speed, m·s/rad.
+    rolling: f64,
+    /// `1 / I_ω`, 1/(kg·m²).
+    inv_i_w: f64,
+    /// `1 / l`, 1/m.
+    inv_wheelbase: f64,
+    /// `1 / (r_eff m)`, 1/(kg·m).
+    inv_r_m: f64,
+}
+
+impl Derived {
+    fn new(p: &VehicleModelParams) -> Self {
+        Derived {
+            half_tracks: p.half_tracks(),
+            loads: LoadTransfer::new(p),
+            rolling: p.f_roll * p.r_eff,
+            inv_i_w: 1.0 / p.i_w,
+            inv_wheelbase: 1.0 / p.wheelbase(),
+            inv_r_m: 1.0 / (p.r_eff * p.mass),
+        }
+    }
+}
+
 /// Computes r1-r12 from conditioned samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResidualGenerator {
     p: VehicleModelParams,
     s: ResidualSettings,
+    d: Derived,
     dt: f64,
     kx: KxEstimator,
     wheel: wheel::WheelResiduals,
@@ -165,8 +196,9 @@ impl ResidualGenerator {
         ResidualGenerator {
             kx: KxEstimator::new(&s.kx, p.k_x, dt, p.mass * p.g),
             wheel: wheel::WheelResiduals::new(dt, s.filter_tc),
-            lateral: lateral::LateralResiduals::new(dt, s.filter_tc, s.lateral_tc),
+            lateral: lateral::LateralResiduals::new(&p, dt, s.filter_tc, s.lateral_tc),
             gps: gps::GpsResidual::new(dt, s.gps_tc, s.gps_stale_time),
+            d: Derived::new(&p),
             p,
             s,
             dt,
@@ -174,20 +206,19 @@ impl ResidualGenerator {
     }
 
     /// One step; writes into `out`.
+    #[inline]
     pub fn step(&mut self, x: &ConditionedInputs, out: &mut ResidualValues) {
         let p = &self.p;
+        let d = &self.d;
         let usable = x.usable;
         let v_gate = self.s.speed_gate;
         let speed_ok = usable & ch::VX != 0 && x.vx >= v_gate;
 
         // Slips (eq. 6), loads (eq. 8), tanh terms of eq. (4).
-        let vc = wheel_centre_speeds(x.vx, x.yaw_rate, p.half_tracks());
+        let vc = wheel_centre_speeds(x.vx, x.yaw_rate, d.half_tracks);
         let kappa = longitudinal_slips(p.r_eff, &x.omega, &vc, v_gate);
-        let fz = wheel_loads(p, x.ax, x.ay);
-        let mut th = [0.0; 4];
-        for (t, k) in th.iter_mut().zip(&kappa) {
-            *t = libm::tanh(p.eps_x * k);
-        }
+        let fz = d.loads.loads(x.ax, x.ay);
+        let th = tanh4(kappa.map(|k| p.eps_x * k));
         let [t0, t1, t2, t3] = th;
         let [z0, z1, z2, z3] = fz;
 
@@ -196,7 +227,8 @@ impl ResidualGenerator {
         let kx_inputs = usable & KX_DEPS == KX_DEPS && speed_ok;
         let kx = self.kx.update(p.mass * x.ax, phi, kx_inputs);
 
-        // Model wheel accelerations (eq. 9) with both force estimates.
+        // Model wheel accelerations (eq. 9) with both force estimates; the rolling-resistance
+        // moment as in `vehicle::wheel::rolling_resistance`.
         let mut online = [0.0; 4];
         let mut nominal = [0.0; 4];
         let mut fx = [0.0; 4];
@@ -210,10 +242,10 @@ impl ResidualGenerator {
             let base = z * t;
             *f = kx * base;
             *fnom = p.k_x * base;
-            let m_rr = rolling_resistance(p.f_roll, *z, p.r_eff, *w);
-            let free = tq - m_rr;
-            *a = (free - p.r_eff * *f) / p.i_w;
-            *b = (free - p.r_eff * *fnom) / p.i_w;
+            let s = (w * (1.0 / ROLLING_FADE_SPEED)).clamp(-1.0, 1.0);
+            let free = tq - d.rolling * z * s;
+            *a = (free - p.r_eff * *f) * d.inv_i_w;
+            *b = (free - p.r_eff * *fnom) * d.inv_i_w;
         }
         let mut r_on = [0.0; 4];
         let mut r_nom = [0.0; 4];
@@ -224,7 +256,7 @@ impl ResidualGenerator {
         let v_model = if x.vx > v_gate { x.vx } else { v_gate };
         let lat = self
             .lateral
-            .update(p, self.dt, v_model, x.ax, x.ay, x.yaw_rate, x.vx, x.steer);
+            .update(self.dt, v_model, x.ax, x.ay, x.yaw_rate, x.vx, x.steer);
 
         // r8 (eq. 24).
         let gps_ok = usable & ch::VX_GPS != 0;
@@ -234,10 +266,13 @@ impl ResidualGenerator {
         let [b1, b2, b3, b4] = r_nom;
         out.r = [a1, a2, a3, a4, lat.r5, lat.r6, lat.r7, r8, b1, b2, b3, b4];
 
-        let mut evaluable = 0u16;
-        for (j, deps) in CHANNEL_DEPS.iter().enumerate() {
-            if usable & deps == *deps {
-                evaluable |= 1 << j;
+        let mut evaluable = ALL;
+        if usable != ch::ALL {
+            evaluable = 0;
+            for (j, deps) in CHANNEL_DEPS.iter().enumerate() {
+                if usable & deps == *deps {
+                    evaluable |= 1 << j;
+                }
             }
         }
         if !speed_ok {
@@ -245,16 +280,16 @@ impl ResidualGenerator {
         }
         out.evaluable = evaluable;
 
-        let l = p.wheelbase();
         let [q0, q1, q2, q3] = x.torque;
+        let yaw = x.vx * x.steer * d.inv_wheelbase;
         out.excitation = [
-            q0 / p.i_w,
-            q1 / p.i_w,
-            q2 / p.i_w,
-            q3 / p.i_w,
-            x.vx * x.steer / l,
-            x.vx * x.vx * x.steer / l,
-            (q0 + q1 + q2 + q3) / (p.r_eff * p.mass),
+            q0 * d.inv_i_w,
+            q1 * d.inv_i_w,
+            q2 * d.inv_i_w,
+            q3 * d.inv_i_w,
+            yaw,
+            x.vx * yaw,
+            (q0 + q1 + q2 + q3) * d.inv_r_m,
         ];
         out.kx = kx;
         out.kx_observable = self.kx.observable();

@@ -18,23 +18,22 @@
 //! (the slips stay true, so `k̂_x` stays right); a wheel-speed offset moves `κ_i`, hence `r_i`,
 //! `r_{8+i}` and, through `k̂_x`, the other r1-r4: Table 2's columns.
 
-use crate::math::filter::{Derivative, LowPass};
+use crate::math::filter::{DerivativeBank, LowPassBank};
 
 /// Filters of the eight wheel residuals.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WheelResiduals {
-    model_online: [LowPass; 4],
-    model_nominal: [LowPass; 4],
-    accel: [Derivative; 4],
+    /// Model sides: online force FL..RR, then nominal force FL..RR.
+    model: LowPassBank<8>,
+    accel: DerivativeBank<4>,
 }
 
 impl WheelResiduals {
     /// Filters of time constant `tc` (s) at step `dt` (s).
     pub fn new(dt: f64, tc: f64) -> Self {
         WheelResiduals {
-            model_online: [LowPass::new(dt, tc); 4],
-            model_nominal: [LowPass::new(dt, tc); 4],
-            accel: [Derivative::new(dt, tc); 4],
+            model: LowPassBank::new(dt, tc),
+            accel: DerivativeBank::new(dt, tc),
         }
     }
 
@@ -50,17 +49,11 @@ impl WheelResiduals {
         r_online: &mut [f64; 4],
         r_nominal: &mut [f64; 4],
     ) {
-        let filters = self
-            .model_online
-            .iter_mut()
-            .zip(self.model_nominal.iter_mut())
-            .zip(self.accel.iter_mut());
-        let values = online.iter().zip(nominal).zip(omega);
-        let outs = r_online.iter_mut().zip(r_nominal.iter_mut());
-        for (((lo, ln), d), (((a, b), w), (ro, rn))) in filters.zip(values.zip(outs)) {
-            let dw = d.update(*w);
-            *ro = lo.update(*a) - dw;
-            *rn = ln.update(*b) - dw;
-        }
+        let [a0, a1, a2, a3] = *online;
+        let [b0, b1, b2, b3] = *nominal;
+        let [m0, m1, m2, m3, n0, n1, n2, n3] = self.model.update(&[a0, a1, a2, a3, b0, b1, b2, b3]);
+        let [d0, d1, d2, d3] = self.accel.update(omega);
+        *r_online = [m0 - d0, m1 - d1, m2 - d2, m3 - d3];
+        *r_nominal = [n0 - d0, n1 - d1, n2 - d2, n3 - d3];
     }
 }

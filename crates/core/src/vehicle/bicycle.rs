@@ -19,25 +19,48 @@ struct Linear {
     b: [f64; 2],
 }
 
-impl Linear {
-    /// Eq. (20) with cornering stiffnesses per axle (`F_y = C_α α`):
-    /// `A = [[−(C_f+C_r)/(m v), (−C_f l_f + C_r l_r)/(m v) − v],
-    ///       [−(C_f l_f − C_r l_r)/(I_z v), −(C_f l_f² + C_r l_r²)/(I_z v)]]`,
-    /// `B = [C_f/m, l_f C_f/I_z]`. `vx` must be > 0 (the caller floors it).
-    fn at(p: &VehicleModelParams, vx: f64) -> Self {
+/// The speed-independent factors of eq. (20), computed once per parameter set, so that the
+/// system at a new speed costs one division:
+/// `A = [[−(C_f+C_r)/m, (−C_f l_f + C_r l_r)/m], [−(C_f l_f − C_r l_r)/I_z,
+/// −(C_f l_f² + C_r l_r²)/I_z]] / v − [[0, v], [0, 0]]`, `B = [C_f/m, l_f C_f/I_z]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BicycleCoefficients {
+    /// `A v + [[0, v²], [0, 0]]`: the entries of `A` times the speed (m/s², m/s, 1/s, 1/s per
+    /// m/s as applicable).
+    a_v: [[f64; 2]; 2],
+    b: [f64; 2],
+}
+
+impl BicycleCoefficients {
+    /// The factors for the parameters `p` (axle cornering stiffnesses `F_y = C_α α`).
+    pub fn new(p: &VehicleModelParams) -> Self {
         let (cf, cr, m, iz, lf, lr) = (p.c_alpha_f, p.c_alpha_r, p.mass, p.i_z, p.lf, p.lr);
-        Linear {
-            a: [
-                [-(cf + cr) / (m * vx), (-cf * lf + cr * lr) / (m * vx) - vx],
+        BicycleCoefficients {
+            a_v: [
+                [-(cf + cr) / m, (-cf * lf + cr * lr) / m],
                 [
-                    -(cf * lf - cr * lr) / (iz * vx),
-                    -(cf * lf * lf + cr * lr * lr) / (iz * vx),
+                    -(cf * lf - cr * lr) / iz,
+                    -(cf * lf * lf + cr * lr * lr) / iz,
                 ],
             ],
             b: [cf / m, lf * cf / iz],
         }
     }
 
+    /// Eq. (20) at speed `vx` (> 0, m/s).
+    #[inline]
+    fn at(&self, vx: f64) -> Linear {
+        let inv = 1.0 / vx;
+        let [[a11, a12], [a21, a22]] = self.a_v;
+        Linear {
+            a: [[a11 * inv, a12 * inv - vx], [a21 * inv, a22 * inv]],
+            b: self.b,
+        }
+    }
+}
+
+impl Linear {
+    #[inline]
     fn rates(&self, x: [f64; 2], steer: f64) -> [f64; 2] {
         let [[a11, a12], [a21, a22]] = self.a;
         let [b1, b2] = self.b;
@@ -52,7 +75,9 @@ impl Bicycle {
     /// `[v̇_y,est, ψ̈_est]` of eq. (20) at the current state, speed `vx` (> 0, m/s) and steering
     /// angle `steer` (rad).
     pub fn rates(&self, p: &VehicleModelParams, vx: f64, steer: f64) -> [f64; 2] {
-        Linear::at(p, vx).rates([self.vy, self.yaw_rate], steer)
+        BicycleCoefficients::new(p)
+            .at(vx)
+            .rates([self.vy, self.yaw_rate], steer)
     }
 
     /// Advances eq. (20) by `dt` with the trapezoidal rule (Tustin), A-stable at every speed and
@@ -67,7 +92,20 @@ impl Bicycle {
         steer: f64,
         dt: f64,
     ) -> [f64; 2] {
-        let sys = Linear::at(p, vx);
+        self.step_with(&BicycleCoefficients::new(p), vx, steer_prev, steer, dt)
+    }
+
+    /// [`Bicycle::step`] with the factors of eq. (20) computed beforehand.
+    #[inline]
+    pub fn step_with(
+        &mut self,
+        c: &BicycleCoefficients,
+        vx: f64,
+        steer_prev: f64,
+        steer: f64,
+        dt: f64,
+    ) -> [f64; 2] {
+        let sys = c.at(vx);
         let h = 0.5 * dt;
         let [[a11, a12], [a21, a22]] = sys.a;
         let x = [self.vy, self.yaw_rate];
@@ -77,8 +115,9 @@ impl Bicycle {
         let (m11, m12, m21, m22) = (1.0 - h * a11, -h * a12, -h * a21, 1.0 - h * a22);
         let det = m11 * m22 - m12 * m21;
         if det.is_finite() && libm::fabs(det) > 1e-12 {
-            let d0 = (m22 * r1 - m12 * r2) / det;
-            let d1 = (m11 * r2 - m21 * r1) / det;
+            let inv = 1.0 / det;
+            let d0 = (m22 * r1 - m12 * r2) * inv;
+            let d1 = (m11 * r2 - m21 * r1) * inv;
             if d0.is_finite() && d1.is_finite() {
                 self.vy += d0;
                 self.yaw_rate += d1;
@@ -89,7 +128,7 @@ impl Bicycle {
 
     /// The steady state of eq. (20) for constant `vx` (> 0) and `steer`: `x = −A⁻¹ B δ`.
     pub fn steady_state(p: &VehicleModelParams, vx: f64, steer: f64) -> Bicycle {
-        let sys = Linear::at(p, vx);
+        let sys = BicycleCoefficients::new(p).at(vx);
         let [[a11, a12], [a21, a22]] = sys.a;
         let det = a11 * a22 - a12 * a21;
         let (b1, b2) = (sys.b[0] * steer, sys.b[1] * steer);

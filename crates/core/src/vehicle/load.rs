@@ -14,18 +14,51 @@ use super::params::VehicleModelParams;
 /// loads are floored at 0.
 #[inline]
 pub fn wheel_loads(p: &VehicleModelParams, ax: f64, ay: f64) -> [f64; 4] {
-    let l = p.wheelbase();
-    let front_static = p.mass * p.g * p.lr / (2.0 * l);
-    let rear_static = p.mass * p.g * p.lf / (2.0 * l);
-    let long = p.sprung_mass * ax * p.h_s / (2.0 * l);
-    let lat_f = p.k_f * p.sprung_mass * ay * p.h_s / p.track_f;
-    let lat_r = p.k_r * p.sprung_mass * ay * p.h_s / p.track_r;
-    [
-        (front_static - long - lat_f).max(0.0),
-        (front_static - long + lat_f).max(0.0),
-        (rear_static + long - lat_r).max(0.0),
-        (rear_static + long + lat_r).max(0.0),
-    ]
+    LoadTransfer::new(p).loads(ax, ay)
+}
+
+/// The factors of eq. (8) for one parameter set, computed once ([`wheel_loads`] at the cost of
+/// four multiply-adds per call).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadTransfer {
+    /// Static loads of a front and a rear wheel, `m g l_r/(2l)`, `m g l_f/(2l)`, N.
+    static_load: [f64; 2],
+    /// Longitudinal transfer per wheel per m/s², `m_s h_s/(2l)`, kg.
+    longitudinal: f64,
+    /// Lateral transfer per front and per rear wheel per m/s², `k m_s h_s/t`, kg.
+    lateral: [f64; 2],
+}
+
+impl LoadTransfer {
+    /// The factors of eq. (8) for `p`.
+    pub fn new(p: &VehicleModelParams) -> Self {
+        let l = p.wheelbase();
+        let roll = p.sprung_mass * p.h_s;
+        LoadTransfer {
+            static_load: [
+                p.mass * p.g * p.lr / (2.0 * l),
+                p.mass * p.g * p.lf / (2.0 * l),
+            ],
+            longitudinal: roll / (2.0 * l),
+            lateral: [p.k_f * roll / p.track_f, p.k_r * roll / p.track_r],
+        }
+    }
+
+    /// Eq. (8): loads FL, FR, RL, RR, N, for accelerometer readings `ax`, `ay` (m/s²).
+    #[inline]
+    pub fn loads(&self, ax: f64, ay: f64) -> [f64; 4] {
+        let [front, rear] = self.static_load;
+        let [k_f, k_r] = self.lateral;
+        let long = self.longitudinal * ax;
+        let (lat_f, lat_r) = (k_f * ay, k_r * ay);
+        let floor = |f: f64| if f > 0.0 { f } else { 0.0 };
+        [
+            floor(front - long - lat_f),
+            floor(front - long + lat_f),
+            floor(rear + long - lat_r),
+            floor(rear + long + lat_r),
+        ]
+    }
 }
 
 #[cfg(test)]

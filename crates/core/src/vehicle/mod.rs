@@ -11,6 +11,6 @@ pub mod tire;
 pub mod two_track;
 pub mod wheel;
 
-pub use bicycle::Bicycle;
+pub use bicycle::{Bicycle, BicycleCoefficients};
 pub use params::VehicleModelParams;
 pub use tire::TanhTire;

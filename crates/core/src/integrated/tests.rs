@@ -1,0 +1,214 @@
+//! Table 6 row by row: the low level runs on the closed-loop IPMSM simulation of the low-level
+//! tests (FL motor, AC6 at 150 rad/s, ~140 N m); the high level's decision `H_FL` is injected
+//! as events through [`Diagnoser::apply_high_level`] at 1 kHz.
+
+extern crate std;
+
+use super::*;
+use crate::lowlevel::tests::sim::{AC6, Bench, Fault, H};
+use std::vec::Vec;
+
+const FL: MotorId = MotorId::Wheel(Wheel::Fl);
+
+fn h_event(t: f64) -> Event<HighLevelFault> {
+    Event {
+        fault: HighLevelFault::Target(FaultTarget::MotorTorque(FL)),
+        tolerable: false,
+        detected_at: t,
+        cleared_at: None,
+        residuals: 0b1_0000_0001,
+        candidates: 0,
+    }
+}
+
+/// Runs 0.5 s with `fault` on FL in 0.15..0.35 s and `H_FL` confirmed in `h` (s).
+fn run(
+    fault: Fault,
+    h: Option<(f64, f64)>,
+    config: DiagnoserConfig,
+) -> Vec<EventChange<DiagnosedFault>> {
+    let mut d = Diagnoser::new_vehicle(
+        crate::vehicle::VehicleModelParams::default(),
+        AC6.model(),
+        config,
+        1e-3,
+        H,
+    )
+    .unwrap();
+    let mut bench = Bench::new(AC6, 3);
+    let mut all = Vec::new();
+    let mut h_on = false;
+    for k in 0..10_000usize {
+        let t = k as f64 * H;
+        let f = if (0.15..0.35).contains(&t) {
+            fault
+        } else {
+            Fault::None
+        };
+        let i = if t < 0.02 { 0.0 } else { 300.0 };
+        let s = bench.step(t, i, 150.0, f);
+        d.step_motor(FL, &s);
+        if k % 20 == 19 {
+            let want = h.is_some_and(|(a, b)| (a..b).contains(&t));
+            let mut ch = Vec::new();
+            if want && !h_on {
+                ch.push(EventChange::Began(h_event(t)));
+            } else if !want && h_on {
+                let mut e = h_event(t);
+                e.cleared_at = Some(t);
+                ch.push(EventChange::Ended(e));
+            }
+            h_on = want;
+            all.extend(d.apply_high_level(t, ch.iter()).changes.iter().copied());
+        }
+    }
+    all
+}
+
+fn began(c: &[EventChange<DiagnosedFault>]) -> Vec<(FaultTarget, bool, f64)> {
+    c.iter()
+        .filter_map(|c| match c {
+            EventChange::Began(e) => match e.fault {
+                HighLevelFault::Target(t) => Some((t, e.tolerable, e.detected_at)),
+                HighLevelFault::Unknown => None,
+            },
+            EventChange::Ended(_) => None,
+        })
+        .collect()
+}
+
+#[test]
+fn low_level_flag_without_high_level_is_tolerable() {
+    let c = run(Fault::OffsetA(100.0), None, DiagnoserConfig::default());
+    let b = began(&c);
+    assert_eq!(b.len(), 1, "{c:?}");
+    assert_eq!((b[0].0, b[0].1), (FaultTarget::CurrentA(FL), true));
+    assert!(c.iter().any(|c| matches!(c, EventChange::Ended(_))));
+}
+
+#[test]
+fn high_level_flag_with_l1_or_l2_isolates_the_current_sensor_as_intolerable() {
+    for (fault, target) in [
+        (Fault::OffsetA(100.0), FaultTarget::CurrentA(FL)),
+        (Fault::GainB(2.0), FaultTarget::CurrentB(FL)),
+    ] {
+        // H_FL confirmed before the low level: no torque event, the sensor is intolerable.
+        let c = run(fault, Some((0.149, 0.4)), DiagnoserConfig::default());
+        let b = began(&c);
+        std::println!("{b:?}");
+        let last = b.last().unwrap();
+        assert_eq!((last.0, last.1), (target, false), "{b:?}");
+        // The torque event that H_FL raised before the sensor was isolated has ended.
+        let torque_began = b
+            .iter()
+            .filter(|e| e.0 == FaultTarget::MotorTorque(FL))
+            .count();
+        let torque_ended = c
+            .iter()
+            .filter(|c| {
+                matches!(c, EventChange::Ended(e)
+                    if e.fault == HighLevelFault::Target(FaultTarget::MotorTorque(FL)))
+            })
+            .count();
+        assert_eq!(torque_began, torque_ended, "{c:?}");
+    }
+}
+
+#[test]
+fn high_level_confirmation_escalates_a_tolerable_sensor_event() {
+    let c = run(
+        Fault::OffsetA(100.0),
+        Some((0.25, 0.4)),
+        DiagnoserConfig::default(),
+    );
+    let b = began(&c);
+    assert_eq!(b.len(), 2, "{c:?}");
+    assert_eq!((b[0].0, b[0].1), (FaultTarget::CurrentA(FL), true));
+    assert_eq!((b[1].0, b[1].1), (FaultTarget::CurrentA(FL), false));
+    assert!((b[1].2 - 0.25).abs() < 2e-3, "{b:?}");
+    assert!(!b.iter().any(|e| e.0 == FaultTarget::MotorTorque(FL)));
+}
+
+#[test]
+fn high_level_flag_with_both_low_level_flags_isolates_the_position_sensor() {
+    // Fixed threshold 25 A: above the fault-free 16 A, below the 0.1 rad fault's 32 A.
+    let mut cfg = DiagnoserConfig::default();
+    cfg.set("lowlevel.threshold.fixed_mode", 1.0).unwrap();
+    cfg.set("lowlevel.threshold.fixed", 0.05).unwrap();
+    let c = run(Fault::Theta(0.1), Some((0.3, 0.4)), cfg);
+    let b = began(&c);
+    assert_eq!(
+        b.first().map(|e| (e.0, e.1)),
+        Some((FaultTarget::Position(FL), true)),
+        "{b:?}"
+    );
+    assert_eq!(
+        b.last().map(|e| (e.0, e.1)),
+        Some((FaultTarget::Position(FL), false)),
+        "{b:?}"
+    );
+}
+
+#[test]
+fn high_level_flag_without_low_level_flag_is_the_torque_fault() {
+    let c = run(Fault::None, Some((0.2, 0.3)), DiagnoserConfig::default());
+    let b = began(&c);
+    assert_eq!(b.len(), 1, "{c:?}");
+    assert_eq!((b[0].0, b[0].1), (FaultTarget::MotorTorque(FL), false));
+    let ended: Vec<_> = c
+        .iter()
+        .filter_map(|c| match c {
+            EventChange::Ended(e) => e.cleared_at,
+            EventChange::Began(_) => None,
+        })
+        .collect();
+    assert_eq!(ended.len(), 1);
+    assert!((ended[0] - 0.3).abs() < 2e-3);
+}
+
+#[test]
+fn vehicle_sensor_events_pass_and_names_follow_the_layout() {
+    let mut d = Diagnoser::new_bench(AC6.model(), DiagnoserConfig::default(), H).unwrap();
+    assert!(d.is_bench());
+    let e = Event {
+        fault: HighLevelFault::Target(FaultTarget::YawRate),
+        ..h_event(1.0)
+    };
+    let ch = [EventChange::Began(e)];
+    let out = d.apply_high_level(1.0, ch.iter());
+    assert_eq!(out.changes.iter().next(), Some(&ch[0]));
+    let mask = 0b1 | crate::lowlevel::r13_bit(0) | crate::lowlevel::r14_bit(3);
+    let names: Vec<_> = residual_names(mask, false).collect();
+    assert_eq!(names, ["r1", "r13.fl", "r14.rr"]);
+    let names: Vec<_> = residual_names(crate::lowlevel::r14_bit(0), true).collect();
+    assert_eq!(names, ["r14.bench"]);
+    let mut c = DiagnoserConfig::default();
+    c.set("lowlevel.threshold.c0", 0.02).unwrap();
+    c.set("filter.tc", 0.03).unwrap();
+    assert_eq!(
+        c.set("lowlevel.nope", 1.0).unwrap_err().key(),
+        "lowlevel.nope"
+    );
+}
+
+#[test]
+fn bench_events_are_tolerable() {
+    let mut d = Diagnoser::new_bench(AC6.model(), DiagnoserConfig::default(), H).unwrap();
+    let mut bench = Bench::new(AC6, 5);
+    let mut got = Vec::new();
+    for k in 0..8000usize {
+        let t = k as f64 * H;
+        let f = if t > 0.15 {
+            Fault::GainB(2.0)
+        } else {
+            Fault::None
+        };
+        let s = bench.step(t, if t < 0.02 { 0.0 } else { 300.0 }, 150.0, f);
+        for c in d.step_motor(MotorId::Bench, &s).changes.iter() {
+            if let EventChange::Began(e) = c {
+                got.push((e.fault, e.tolerable));
+            }
+        }
+    }
+    assert_eq!(got, [(FaultTarget::CurrentB(MotorId::Bench), true)]);
+}

@@ -1,0 +1,168 @@
+//! Settings of the low-level diagnoser. [`LowLevelConfig::set`] overrides them by the names
+//! below, which a scenario's `[diagnosis]` table uses.
+//!
+//! | name | meaning | unit | default |
+//! | --- | --- | --- | --- |
+//! | `lowlevel.filter.tc` | low-pass of the phase residuals against sensor noise | s | 2e-4 |
+//! | `lowlevel.envelope.tc` | decay of the residual envelope and of the threshold's hold | s | 0.03 |
+//! | `lowlevel.observer.correction_tc` | output injection of the model current (0: off) | s | 0 |
+//! | `lowlevel.observer.resistance_tc` | time constant of the resistance learning (0: off) | s | 0 |
+//! | `lowlevel.threshold.fixed_mode` | 1: fixed threshold, 0: adaptive | switch | 0 |
+//! | `lowlevel.threshold.fixed` | fixed threshold | fraction of `i_max` | 0.1 |
+//! | `lowlevel.threshold.c0` | noise floor of the adaptive threshold | fraction of `i_max` | 0.01 |
+//! | `lowlevel.threshold.c_r` | relative uncertainty of `R` before learning | - | 0.2 |
+//! | `lowlevel.threshold.c_r_learned` | relative uncertainty of the learned `R` | - | 0.05 |
+//! | `lowlevel.threshold.c_phi` | relative uncertainty of `φ_m` (plus angle offset, rad) | - | 0.04 |
+//! | `lowlevel.threshold.c_dt` | relative uncertainty of the dead-time voltage | - | 0.25 |
+//! | `lowlevel.threshold.v0` | voltage uncertainty not covered above | V | 0 |
+//! | `lowlevel.gate.recovery_time` | residuals are judged again this long after a dropout | s | 0.002 |
+//! | `lowlevel.debounce.fail_time` | evidence needed to raise an event | s | 0.01 |
+//! | `lowlevel.debounce.heal_time` | absence of evidence needed to clear it | s | 0.05 |
+//! | `lowlevel.debounce.jump_up`, `lowlevel.debounce.jump_down` | AUTOSAR jumps to 0 | switch | 1, 1 |
+//!
+//! The adaptive threshold (same for r13 and r14, eqs. 45-46) bounds the residual that the
+//! model's voltage uncertainty can cause through the residual generator's admittance
+//! (see [`super::threshold`]).
+
+use crate::highlevel::ConfigError;
+use crate::highlevel::DebounceTimes;
+
+/// The settings of [`super::LowLevelDiagnoser`] (module table for names and defaults).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LowLevelConfig {
+    /// `lowlevel.filter.tc`, s.
+    pub filter_tc: f64,
+    /// `lowlevel.envelope.tc`, s.
+    pub envelope_tc: f64,
+    /// `lowlevel.observer.correction_tc`, s (0: free-running model).
+    pub correction_tc: f64,
+    /// `lowlevel.observer.resistance_tc`, s (0: no learning).
+    pub resistance_tc: f64,
+    /// `lowlevel.threshold.fixed_mode`.
+    pub fixed_threshold: bool,
+    /// `lowlevel.threshold.fixed`, fraction of `i_max`.
+    pub fixed: f64,
+    /// `lowlevel.threshold.c0`, fraction of `i_max`.
+    pub c0: f64,
+    /// `lowlevel.threshold.c_r`, -.
+    pub c_r: f64,
+    /// `lowlevel.threshold.c_r_learned`, -.
+    pub c_r_learned: f64,
+    /// `lowlevel.threshold.c_phi`, -.
+    pub c_phi: f64,
+    /// `lowlevel.threshold.c_dt`, -.
+    pub c_dt: f64,
+    /// `lowlevel.threshold.v0`, V.
+    pub v0: f64,
+    /// `lowlevel.gate.recovery_time`, s.
+    pub recovery_time: f64,
+    /// Debouncing (`lowlevel.debounce.*`).
+    pub debounce: DebounceTimes,
+}
+
+impl Default for LowLevelConfig {
+    fn default() -> Self {
+        LowLevelConfig {
+            filter_tc: 2e-4,
+            envelope_tc: 0.03,
+            correction_tc: 0.0,
+            resistance_tc: 0.0,
+            fixed_threshold: false,
+            fixed: 0.1,
+            c0: 0.01,
+            c_r: 0.2,
+            c_r_learned: 0.05,
+            c_phi: 0.04,
+            c_dt: 0.25,
+            v0: 0.0,
+            recovery_time: 0.002,
+            debounce: DebounceTimes {
+                fail_time: 0.01,
+                heal_time: 0.05,
+                jump_up: true,
+                jump_down: true,
+            },
+        }
+    }
+}
+
+fn finite_min(key: &str, value: f64, strict: bool) -> Result<f64, ConfigError> {
+    if value.is_finite() && (value > 0.0 || (!strict && value == 0.0)) {
+        Ok(value)
+    } else if strict {
+        Err(ConfigError::invalid(key, "must be finite and > 0"))
+    } else {
+        Err(ConfigError::invalid(key, "must be finite and >= 0"))
+    }
+}
+
+fn switch(key: &str, value: f64) -> Result<bool, ConfigError> {
+    if value == 0.0 {
+        Ok(false)
+    } else if value == 1.0 {
+        Ok(true)
+    } else {
+        Err(ConfigError::invalid(key, "a switch: 0 (off) or 1 (on)"))
+    }
+}
+
+impl LowLevelConfig {
+    /// Overrides one setting by its full name (module table). The error names the key.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
+        let pos = |v| finite_min(name, v, true);
+        let nonneg = |v| finite_min(name, v, false);
+        let Some(key) = name.strip_prefix("lowlevel.") else {
+            return Err(ConfigError::unknown(name));
+        };
+        match key {
+            "filter.tc" => self.filter_tc = nonneg(value)?,
+            "envelope.tc" => self.envelope_tc = pos(value)?,
+            "observer.correction_tc" => self.correction_tc = nonneg(value)?,
+            "observer.resistance_tc" => self.resistance_tc = nonneg(value)?,
+            "threshold.c_r_learned" => self.c_r_learned = nonneg(value)?,
+            "threshold.fixed_mode" => self.fixed_threshold = switch(name, value)?,
+            "threshold.fixed" => self.fixed = pos(value)?,
+            "threshold.c0" => self.c0 = nonneg(value)?,
+            "threshold.c_r" => self.c_r = nonneg(value)?,
+            "threshold.c_phi" => self.c_phi = nonneg(value)?,
+            "threshold.c_dt" => self.c_dt = nonneg(value)?,
+            "threshold.v0" => self.v0 = nonneg(value)?,
+            "gate.recovery_time" => self.recovery_time = nonneg(value)?,
+            "debounce.fail_time" => self.debounce.fail_time = nonneg(value)?,
+            "debounce.heal_time" => self.debounce.heal_time = nonneg(value)?,
+            "debounce.jump_up" => self.debounce.jump_up = switch(name, value)?,
+            "debounce.jump_down" => self.debounce.jump_down = switch(name, value)?,
+            _ => return Err(ConfigError::unknown(name)),
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::highlevel::ConfigErrorKind;
+
+    #[test]
+    fn names_set_fields_and_bad_keys_are_named() {
+        let mut c = LowLevelConfig::default();
+        c.set("lowlevel.threshold.c0", 0.02).unwrap();
+        c.set("lowlevel.debounce.fail_time", 0.02).unwrap();
+        c.set("lowlevel.threshold.fixed_mode", 1.0).unwrap();
+        assert_eq!(
+            (c.c0, c.debounce.fail_time, c.fixed_threshold),
+            (0.02, 0.02, true)
+        );
+        for k in ["lowlevel.threshold.c9", "threshold.c0", "lowlevel.", ""] {
+            let e = c.set(k, 1.0).unwrap_err();
+            assert_eq!((e.kind(), e.key()), (ConfigErrorKind::UnknownKey, k));
+        }
+        let e = c.set("lowlevel.envelope.tc", 0.0).unwrap_err();
+        assert_eq!(
+            (e.kind(), e.key()),
+            (ConfigErrorKind::InvalidValue, "lowlevel.envelope.tc")
+        );
+        assert!(c.set("lowlevel.threshold.c_r", f64::NAN).is_err());
+        assert!(c.set("lowlevel.debounce.jump_up", 0.5).is_err());
+    }
+}

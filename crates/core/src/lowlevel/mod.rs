@@ -1,0 +1,309 @@
+//! The low-level diagnosis of the seed paper (section 3) for one motor: parity residuals r13,
+//! r14 ([`residual`], eqs. 33-41), their adaptive threshold ([`threshold`]), the flags of
+//! eqs. (45)-(46), isolation by Table 3 and debounced events, one [`LowLevelDiagnoser::step`]
+//! per motor-control sample, no allocation.
+//!
+//! Table 3: r13 watches `i_a` and `θ`, r14 watches `i_b` and `θ`; a single fault is isolated
+//! from the flag pattern `(L1, L2)`: `(1, 0)` phase-a sensor, `(0, 1)` phase-b sensor, `(1, 1)`
+//! position sensor. The flag compares the residual's envelope (peak of `|r|` with the decay
+//! `lowlevel.envelope.tc`) with the threshold, because an angle or gain fault gives a residual
+//! at the electrical frequency whose zero crossings must not heal the debouncer. A confirmed
+//! fault whose pattern contains the current one keeps the decision (a position fault whose
+//! r14 envelope dips is not re-isolated as a phase-a fault).
+//!
+//! Missing channels (NaN) are held (the angle is extrapolated with the held speed); steps with
+//! a missing channel, and `lowlevel.gate.recovery_time` after one, are not evaluable: the
+//! debounce counters hold, so a dropout neither raises nor heals.
+
+pub mod config;
+pub mod residual;
+pub mod threshold;
+
+pub use config::LowLevelConfig;
+
+use crate::highlevel::ConfigError;
+use crate::id::{FaultTarget, MotorId};
+use crate::isolation::debounce::{
+    DebounceParams, EventChanges, EventContext, EventManager, Report,
+};
+use crate::math::angle::wrap_2pi;
+use crate::math::park::Dq;
+use crate::motor::MotorModel;
+use crate::sample::MotorSample;
+use residual::ResidualGenerator;
+use threshold::Threshold;
+
+/// Number of low-level fault slots: phase-a sensor, phase-b sensor, position sensor.
+pub const SLOTS: usize = 3;
+
+/// Flag bit of `f(L1)` (r13 over threshold, eq. 45).
+pub const L1: u8 = 1;
+/// Flag bit of `f(L2)` (r14 over threshold, eq. 46).
+pub const L2: u8 = 2;
+
+/// The flag pattern each slot stands for (Table 3), slot order current_a, current_b, position.
+pub const PATTERNS: [u8; SLOTS] = [L1, L2, L1 | L2];
+
+/// Bit of `r13` of motor index `i` (0..4) in the diagnoser's residual masks: bits 0-11 are
+/// r1-r12, then r13, r14 of each motor in wheel order.
+pub const fn r13_bit(motor_index: usize) -> u32 {
+    1 << (12 + 2 * motor_index)
+}
+
+/// Bit of `r14` of motor index `i` (see [`r13_bit`]).
+pub const fn r14_bit(motor_index: usize) -> u32 {
+    1 << (13 + 2 * motor_index)
+}
+
+/// Everything one step produces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LowLevelOutput {
+    /// Time of the sample, s.
+    pub t: f64,
+    /// Residuals `[r13, r14]`: measured minus predicted phase current, filtered, A.
+    pub r: [f64; 2],
+    /// Envelopes of `|r13|`, `|r14|` that the flags compare, A.
+    pub level: [f64; 2],
+    /// `[th_ia, th_ib]` of eqs. (45)-(46), A.
+    pub threshold: [f64; 2],
+    /// Flags `f(L1)` ([`L1`]), `f(L2)` ([`L2`]) of this step (0 when not evaluable).
+    pub flags: u8,
+    /// Every channel of this sample was finite.
+    pub valid: bool,
+    /// The flags were judged in this step.
+    pub evaluable: bool,
+    /// Events that began or ended in this step.
+    pub changes: EventChanges<FaultTarget, SLOTS>,
+}
+
+/// Last valid value of every channel.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+struct Held {
+    theta: f64,
+    omega_r: f64,
+    v: Dq,
+}
+
+/// The low-level diagnoser of one motor.
+#[derive(Clone, Debug)]
+pub struct LowLevelDiagnoser {
+    motor: MotorId,
+    np: f64,
+    h: f64,
+    generator: ResidualGenerator,
+    threshold: Threshold,
+    env_decay: f64,
+    held: Held,
+    recovery_steps: u32,
+    recovery: u32,
+    dropped: bool,
+    events: EventManager<FaultTarget, SLOTS>,
+    failed: u8,
+    tolerable: bool,
+    out: LowLevelOutput,
+}
+
+impl LowLevelDiagnoser {
+    /// A diagnoser of motor `motor` with nominal model `model` and settings `config` for
+    /// samples every `dt` (s).
+    pub fn new(
+        motor: MotorId,
+        model: MotorModel,
+        config: LowLevelConfig,
+        dt: f64,
+    ) -> Result<Self, ConfigError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(ConfigError::invalid("motor_dt", "must be finite and > 0"));
+        }
+        model.validate()?;
+        let generator = ResidualGenerator::new(
+            &model,
+            dt,
+            config.filter_tc,
+            config.correction_tc,
+            config.resistance_tc,
+        );
+        let r_c = generator.injection_resistance(&model);
+        // After a dropout the model restarts from the measurement and needs three of its
+        // slowest electrical time constants to forget that start (a sensor offset in it).
+        let settle = 3.0 * model.ld.max(model.lq) / model.r;
+        let steps = libm::ceil((config.recovery_time + settle) / dt);
+        let d = &config.debounce;
+        let params =
+            DebounceParams::from_times(dt, d.fail_time, d.heal_time, d.jump_up, d.jump_down);
+        Ok(LowLevelDiagnoser {
+            motor,
+            np: model.np,
+            h: dt,
+            generator,
+            threshold: Threshold::new(&model, &config, r_c, dt),
+            env_decay: libm::exp(-dt / config.envelope_tc),
+            held: Held::default(),
+            recovery_steps: if steps.is_finite() {
+                steps.clamp(0.0, 1e9) as u32
+            } else {
+                0
+            },
+            // Not evaluable until the model has been initialised and has settled once.
+            recovery: u32::MAX,
+            dropped: false,
+            events: EventManager::new(
+                params,
+                [
+                    FaultTarget::CurrentA(motor),
+                    FaultTarget::CurrentB(motor),
+                    FaultTarget::Position(motor),
+                ],
+            ),
+            failed: 0,
+            tolerable: true,
+            out: LowLevelOutput {
+                t: 0.0,
+                r: [0.0; 2],
+                level: [0.0; 2],
+                threshold: [0.0; 2],
+                flags: 0,
+                valid: false,
+                evaluable: false,
+                changes: EventChanges::default(),
+            },
+        })
+    }
+
+    /// The motor this diagnoser watches.
+    pub fn motor(&self) -> MotorId {
+        self.motor
+    }
+
+    /// Table 6 context for events that begin from now on: `tolerable = false` while the high
+    /// level flags this motor (the integrated diagnoser sets it; alone it stays `true`).
+    pub fn set_tolerable(&mut self, tolerable: bool) {
+        self.tolerable = tolerable;
+    }
+
+    /// The output of the last step.
+    pub fn output(&self) -> &LowLevelOutput {
+        &self.out
+    }
+
+    /// Debounce state of the slots (current_a, current_b, position).
+    pub fn events(&self) -> &EventManager<FaultTarget, SLOTS> {
+        &self.events
+    }
+
+    /// The confirmed low-level fault, if any (the slot whose event is in progress).
+    pub fn confirmed(&self) -> Option<FaultTarget> {
+        self.events.active().next().map(|e| e.fault)
+    }
+
+    /// Diagnoses one motor sample.
+    pub fn step(&mut self, s: &MotorSample) -> &LowLevelOutput {
+        let current_ok = s.ia.is_finite() && s.ib.is_finite();
+        let valid = current_ok
+            && s.theta.is_finite()
+            && s.omega_r.is_finite()
+            && s.vd.is_finite()
+            && s.vq.is_finite();
+        let h = &mut self.held;
+        if s.omega_r.is_finite() {
+            h.omega_r = s.omega_r;
+        }
+        // A missing angle is extrapolated with the held speed (the rotor keeps turning).
+        h.theta = if s.theta.is_finite() {
+            s.theta
+        } else {
+            wrap_2pi(h.theta + self.np * h.omega_r * self.h)
+        };
+        if s.vd.is_finite() && s.vq.is_finite() {
+            h.v = Dq { d: s.vd, q: s.vq };
+        }
+        if !valid {
+            self.dropped = true;
+        } else if self.dropped {
+            // First valid sample after a dropout: the model ran on held voltages; restart it.
+            self.dropped = false;
+            self.generator.reset();
+            self.out.level = [0.0; 2];
+        }
+        let currents = (current_ok && s.theta.is_finite()).then_some((s.ia, s.ib));
+        let g = self.generator.step(currents, h.theta, h.omega_r, h.v);
+
+        let out = &mut self.out;
+        out.t = s.t;
+        out.valid = valid;
+        out.r = g.r;
+        let d = self.env_decay;
+        for (lvl, r) in out.level.iter_mut().zip(g.r) {
+            let a = libm::fabs(r);
+            let decayed = *lvl * d;
+            *lvl = if a > decayed { a } else { decayed };
+        }
+        let th = self
+            .threshold
+            .update(g.x.d, g.x.q, self.np * h.omega_r, g.learned);
+        out.threshold = [th, th];
+
+        if !valid {
+            self.recovery = self.recovery_steps;
+        } else if self.recovery == u32::MAX {
+            // First valid sample: let the model settle for the recovery time.
+            self.recovery = self.recovery_steps;
+        } else if self.recovery > 0 {
+            self.recovery -= 1;
+        }
+        let evaluable = valid && self.recovery == 0;
+        out.evaluable = evaluable;
+        let mut flags = 0u8;
+        if evaluable {
+            if out.level[0] > th {
+                flags |= L1;
+            }
+            if out.level[1] > th {
+                flags |= L2;
+            }
+        }
+        out.flags = flags;
+
+        // Table 3 with hysteresis on a confirmed superset pattern.
+        let mut chosen = PATTERNS.iter().position(|p| *p == flags);
+        if flags != 0 {
+            for (slot, p) in PATTERNS.iter().enumerate() {
+                if self.failed & (1 << slot) != 0 && flags & !p == 0 {
+                    chosen = Some(slot);
+                }
+            }
+        }
+        let idx = self.motor.index();
+        let mut residuals = 0u32;
+        if flags & L1 != 0 {
+            residuals |= r13_bit(idx);
+        }
+        if flags & L2 != 0 {
+            residuals |= r14_bit(idx);
+        }
+        let ctx = EventContext {
+            t: s.t,
+            residuals,
+            candidates: 0,
+            tolerable: self.tolerable,
+        };
+        out.changes.clear();
+        for slot in 0..SLOTS {
+            let report = if !evaluable {
+                Report::NotEvaluable
+            } else if chosen == Some(slot) {
+                Report::PreFailed
+            } else {
+                Report::PrePassed
+            };
+            if let Some(c) = self.events.report(slot, report, &ctx) {
+                self.failed ^= 1 << slot;
+                out.changes.push(c);
+            }
+        }
+        &self.out
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests;

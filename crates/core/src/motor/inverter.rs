@@ -1,0 +1,61 @@
+//! Average dead-time voltage error of a voltage-source inverter (Murai, Watanabe & Iwasaki,
+//! IEEE Trans. Ind. Appl. 23(5), 1987): each phase loses `Δv = t_d f_sw v_dc` against the
+//! direction of its current, falling linearly to zero inside `±band` (output-capacitance
+//! charging). The common-mode part does not reach a star-connected winding and is removed.
+//!
+//! The logged `v_d`, `v_q` are the controller's command; without this term the AC6 drive's
+//! 5.8 V error (2 µs × 10 kHz × 288 V) would dwarf the 0.8 V that a 100 A offset leaves across
+//! its 8.3 mΩ winding. The diagnoser evaluates it on the currents its own model predicts, so a
+//! faulty current sensor cannot enter the model through this term.
+
+use crate::math::park::AlphaBeta;
+
+const SQRT3_INV: f64 = 0.577_350_269_189_625_8;
+
+/// The dead-time model of one inverter.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeadTime {
+    dv: f64,
+    inv_band: f64,
+}
+
+impl DeadTime {
+    /// Error magnitude `dv` (V per phase) and linear band `band` (A, > 0).
+    pub fn new(dv: f64, band: f64) -> Self {
+        DeadTime {
+            dv,
+            inv_band: if band > 0.0 { 1.0 / band } else { 0.0 },
+        }
+    }
+
+    /// Whether the model is active (`dv > 0`).
+    pub fn enabled(&self) -> bool {
+        self.dv > 0.0
+    }
+
+    /// The α-β voltage error (V) for phase currents `ia`, `ib` (A; `ic = −ia − ib`).
+    #[inline]
+    pub fn error(&self, ia: f64, ib: f64) -> AlphaBeta {
+        let e = |i: f64| -self.dv * (i * self.inv_band).clamp(-1.0, 1.0);
+        let (ea, eb, ec) = (e(ia), e(ib), e(-ia - ib));
+        // Clarke of the differential part: α = ea − mean, β = (eb − ec)/√3.
+        AlphaBeta {
+            alpha: (2.0 * ea - eb - ec) * (1.0 / 3.0),
+            beta: (eb - ec) * SQRT3_INV,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn six_step_error_vector_opposes_the_current() {
+        // a out, b and c back, all beyond the band: −(4/3) Δv along α (Murai et al.).
+        let d = DeadTime::new(5.76, 5.0);
+        let e = d.error(100.0, -50.0);
+        assert!((e.alpha + 4.0 / 3.0 * 5.76).abs() < 1e-12 && e.beta.abs() < 1e-12);
+        assert_eq!(DeadTime::new(0.0, 5.0).error(100.0, -50.0).alpha, 0.0);
+    }
+}

@@ -1,0 +1,364 @@
+//! One diagnosis session: the integrated diagnoser of `wheeldiag-core` fed sample by sample
+//! (from a live simulation or a recording), its residuals, thresholds and flags kept as a
+//! trace, its events collected for `diagnosis.json`. Live runs and replays use this same type,
+//! so they diagnose alike.
+
+use crate::diagnosis::Event;
+use crate::table::Table;
+use anyhow::{Result, anyhow};
+use std::path::Path;
+use wheeldiag_core::integrated::{
+    DiagnosedEvent, DiagnosedFault, Diagnoser, DiagnoserConfig, residual_names,
+};
+use wheeldiag_core::isolation::debounce::EventChange;
+use wheeldiag_core::isolation::matching::Isolation;
+use wheeldiag_core::motor::MotorModel;
+use wheeldiag_core::vehicle::VehicleModelParams;
+use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
+use wheeldiag_sim::drive::MotorParams;
+use wheeldiag_sim::scenario::Override;
+
+/// High-level residual trace columns (vehicle rate).
+pub const RESIDUAL_TRACE: [&str; 51] = [
+    "t",
+    "r1",
+    "r2",
+    "r3",
+    "r4",
+    "r5",
+    "r6",
+    "r7",
+    "r8",
+    "r9",
+    "r10",
+    "r11",
+    "r12", //
+    "th1",
+    "th2",
+    "th3",
+    "th4",
+    "th5",
+    "th6",
+    "th7",
+    "th8",
+    "th9",
+    "th10",
+    "th11",
+    "th12", //
+    "over",
+    "evaluable",
+    "kx",
+    "kx_observable", //
+    "fx_est_fl",
+    "fx_est_fr",
+    "fx_est_rl",
+    "fx_est_rr", //
+    "fz_est_fl",
+    "fz_est_fr",
+    "fz_est_rl",
+    "fz_est_rr", //
+    "kappa_est_fl",
+    "kappa_est_fr",
+    "kappa_est_rl",
+    "kappa_est_rr", //
+    "vy_est",
+    "yaw_rate_est",
+    "decision",
+    "active", //
+    "flag_fl",
+    "flag_fr",
+    "flag_rl",
+    "flag_rr",
+    "speed_ok",
+    "valid",
+];
+
+/// Low-level residual trace columns (motor rate, decimated for vehicle runs).
+pub const LOWLEVEL_TRACE: [&str; 9] = [
+    "t", "r13", "r14", "level13", "level14", "th13", "th14", "flag_l1", "flag_l2",
+];
+
+/// The diagnoser's nominal motor model: the preset's nominal (cold, datasheet) constants and
+/// its inverter's dead-time voltage `t_d f_sw v_dc`; the plant runs hotter (`*_plant_factor`).
+pub fn motor_model(m: &MotorParams) -> MotorModel {
+    MotorModel {
+        r: m.r,
+        ld: m.ld,
+        lq: m.lq,
+        phi_m: m.phi_m,
+        np: f64::from(m.np),
+        i_max: m.i_max,
+        dead_time_voltage: m.dead_time * m.switching_frequency * m.v_dc,
+        dead_time_band: m.dead_time_current_band,
+    }
+}
+
+/// Applies a scenario's (or recording's) `[diagnosis]` table: `model.NAME` overrides a nominal
+/// vehicle parameter, `lowlevel.*` a low-level setting, every other key a high-level setting
+/// (names in the documentation of `wheeldiag_core::highlevel::config` and
+/// `wheeldiag_core::lowlevel::config`). Booleans count as 1/0. Errors name the key and its line.
+pub fn configure(
+    model: &mut VehicleModelParams,
+    config: &mut DiagnoserConfig,
+    overrides: &[Override],
+) -> Result<()> {
+    for o in overrides {
+        let value = match &o.value {
+            toml::Value::Float(x) => *x,
+            toml::Value::Integer(i) => *i as f64,
+            toml::Value::Boolean(b) => f64::from(u8::from(*b)),
+            other => {
+                return Err(anyhow!(
+                    "line {}: `diagnosis.{}`: expected a number or a boolean, got {other}",
+                    o.line,
+                    o.key
+                ));
+            }
+        };
+        let r = match o.key.strip_prefix("model.") {
+            Some(name) => model.set(name, value),
+            None => config.set(&o.key, value),
+        };
+        r.map_err(|e| anyhow!("line {}: `diagnosis.{}`: {e}", o.line, o.key))?;
+    }
+    model
+        .validate()
+        .map_err(|e| anyhow!("diagnosis model: {e}"))?;
+    Ok(())
+}
+
+/// Where the traces of a session go and how long it is expected to be.
+pub struct TraceSpec<'a> {
+    /// Folder of `residuals.csv` and `lowlevel_W.csv` (no files if `None`).
+    pub dir: Option<&'a Path>,
+    /// Expected vehicle samples (0 on the bench).
+    pub vehicle_samples: u64,
+    /// Expected motor samples per motor.
+    pub motor_samples: u64,
+    /// Every how many motor samples one goes to the low-level CSV trace.
+    pub motor_stride: u64,
+}
+
+/// A running diagnosis.
+pub struct DiagnosisRun {
+    diag: Diagnoser,
+    open: Vec<DiagnosedEvent>,
+    closed: Vec<DiagnosedEvent>,
+    high_trace: Option<Table>,
+    low_traces: Vec<Table>,
+    low_names: Vec<&'static str>,
+}
+
+impl DiagnosisRun {
+    /// A vehicle diagnosis at the given sample periods (s).
+    pub fn vehicle(
+        model: VehicleModelParams,
+        motor: MotorModel,
+        config: DiagnoserConfig,
+        vehicle_dt: f64,
+        motor_dt: f64,
+        trace: &TraceSpec<'_>,
+    ) -> Result<Self> {
+        let diag = Diagnoser::new_vehicle(model, motor, config, vehicle_dt, motor_dt)
+            .map_err(|e| anyhow!("diagnosis: {e}"))?;
+        let high_trace = Some(Table::new(
+            RESIDUAL_TRACE.to_vec(),
+            trace.dir.map(|d| d.join("residuals.csv")).as_deref(),
+            trace.vehicle_samples,
+            1,
+        )?);
+        Self::build(diag, high_trace, vec!["fl", "fr", "rl", "rr"], trace)
+    }
+
+    /// A motor-bench diagnosis (low level only) at motor sample period `motor_dt` (s).
+    pub fn bench(
+        motor: MotorModel,
+        config: DiagnoserConfig,
+        motor_dt: f64,
+        trace: &TraceSpec<'_>,
+    ) -> Result<Self> {
+        let diag =
+            Diagnoser::new_bench(motor, config, motor_dt).map_err(|e| anyhow!("diagnosis: {e}"))?;
+        Self::build(diag, None, vec!["bench"], trace)
+    }
+
+    fn build(
+        diag: Diagnoser,
+        high_trace: Option<Table>,
+        low_names: Vec<&'static str>,
+        trace: &TraceSpec<'_>,
+    ) -> Result<Self> {
+        let low_traces = low_names
+            .iter()
+            .map(|m| {
+                Table::new(
+                    LOWLEVEL_TRACE.to_vec(),
+                    trace
+                        .dir
+                        .map(|d| d.join(format!("lowlevel_{m}.csv")))
+                        .as_deref(),
+                    trace.motor_samples,
+                    trace.motor_stride,
+                )
+            })
+            .collect::<Result<_>>()?;
+        Ok(DiagnosisRun {
+            diag,
+            open: Vec::new(),
+            closed: Vec::new(),
+            high_trace,
+            low_traces,
+            low_names,
+        })
+    }
+
+    fn record<'a>(&mut self, changes: impl Iterator<Item = &'a EventChange<DiagnosedFault>>) {
+        for c in changes {
+            match c {
+                EventChange::Began(e) => self.open.push(*e),
+                EventChange::Ended(e) => {
+                    self.open
+                        .retain(|o| !(o.fault == e.fault && o.detected_at == e.detected_at));
+                    self.closed.push(*e);
+                }
+            }
+        }
+    }
+
+    /// Diagnoses one motor sample of `motor`.
+    pub fn motor_sample(&mut self, motor: MotorId, s: &MotorSample) -> Result<()> {
+        let bench = self.diag.is_bench();
+        let out = *self.diag.step_motor(motor, s);
+        if bench {
+            let changes: Vec<EventChange<DiagnosedFault>> = out
+                .changes
+                .iter()
+                .map(|c| match c {
+                    EventChange::Began(e) => EventChange::Began(lift(e)),
+                    EventChange::Ended(e) => EventChange::Ended(lift(e)),
+                })
+                .collect();
+            self.record(changes.iter());
+        }
+        let i = if bench { 0 } else { motor.index() };
+        if let Some(t) = self.low_traces.get_mut(i) {
+            let f = |bit: u8| f64::from(u8::from(out.flags & bit != 0));
+            t.push(&[
+                out.t,
+                out.r[0],
+                out.r[1],
+                out.level[0],
+                out.level[1],
+                out.threshold[0],
+                out.threshold[1],
+                f(wheeldiag_core::lowlevel::L1),
+                f(wheeldiag_core::lowlevel::L2),
+            ])?;
+        }
+        Ok(())
+    }
+
+    /// Diagnoses one vehicle sample.
+    pub fn vehicle_sample(&mut self, s: &VehicleSample) -> Result<()> {
+        let out = *self.diag.step_vehicle(s);
+        self.record(out.changes.iter());
+        let (Some(high), Some(trace)) = (self.diag.high_level(), self.high_trace.as_mut()) else {
+            return Ok(());
+        };
+        let o = high.output();
+        let v = &o.values;
+        let decision = match o.decision {
+            Isolation::NoFault => 0.0,
+            Isolation::Isolated { column, .. } => f64::from(column) + 1.0,
+            Isolation::Unknown { .. } => -1.0,
+        };
+        let mut row = [0.0f64; 51];
+        row[0] = o.t;
+        row[1..13].copy_from_slice(&v.r);
+        row[13..25].copy_from_slice(&o.thresholds);
+        row[25] = f64::from(o.over);
+        row[26] = f64::from(v.evaluable);
+        row[27] = v.kx;
+        row[28] = f64::from(u8::from(v.kx_observable));
+        row[29..33].copy_from_slice(&v.fx);
+        row[33..37].copy_from_slice(&v.fz);
+        row[37..41].copy_from_slice(&v.kappa);
+        row[41] = v.vy_est;
+        row[42] = v.yaw_rate_est;
+        row[43] = decision;
+        row[44] = self.open.len() as f64;
+        for (k, h) in out.high_level_flags.iter().enumerate() {
+            row[45 + k] = f64::from(u8::from(*h));
+        }
+        row[49] = f64::from(u8::from(v.speed_ok));
+        row[50] = f64::from(o.valid);
+        trace.push(&row)
+    }
+
+    /// The high-level residual trace (decimated copy for plots), vehicle runs only.
+    pub fn high_trace(&self) -> Option<&Table> {
+        self.high_trace.as_ref()
+    }
+
+    /// The low-level traces with their motor names.
+    pub fn low_traces(&self) -> impl Iterator<Item = (&'static str, &Table)> {
+        self.low_names.iter().copied().zip(&self.low_traces)
+    }
+
+    /// Flushes the traces and returns every event, open ones with `cleared_at = null`.
+    pub fn finish(&mut self) -> Result<Vec<Event>> {
+        if let Some(t) = &mut self.high_trace {
+            t.finish()?;
+        }
+        for t in &mut self.low_traces {
+            t.finish()?;
+        }
+        let bench = self.diag.is_bench();
+        let matrix = self.diag.high_level().map(|h| h.matrix());
+        let events = self
+            .closed
+            .iter()
+            .chain(&self.open)
+            .map(|e| {
+                let residuals = residual_names(e.residuals, bench)
+                    .map(str::to_string)
+                    .collect();
+                let (fault, candidates) = match e.fault {
+                    DiagnosedFault::Target(t) => (t.to_string(), None),
+                    DiagnosedFault::Unknown => (
+                        "unknown".to_string(),
+                        Some(
+                            matrix
+                                .map(|m| {
+                                    m.targets_of(e.candidates as u16)
+                                        .map(|t| t.to_string())
+                                        .collect()
+                                })
+                                .unwrap_or_default(),
+                        ),
+                    ),
+                };
+                Event {
+                    fault,
+                    tolerable: e.tolerable,
+                    detected_at: e.detected_at,
+                    cleared_at: e.cleared_at,
+                    residuals,
+                    candidates,
+                }
+            })
+            .collect();
+        Ok(events)
+    }
+}
+
+fn lift(e: &wheeldiag_core::isolation::Event<FaultTarget>) -> DiagnosedEvent {
+    DiagnosedEvent {
+        fault: DiagnosedFault::Target(e.fault),
+        tolerable: true,
+        detected_at: e.detected_at,
+        cleared_at: e.cleared_at,
+        residuals: e.residuals,
+        candidates: e.candidates,
+    }
+}
