@@ -103,16 +103,20 @@ pub struct Collector {
 }
 
 impl Collector {
-    /// Opens the trace in `dir/trace/` and, if `record`, the logs in `dir/record/`; runs the
+    /// Opens the trace in `dir/trace/` and, if `record`, the logs in `dir/record/` (no files at
+    /// all if `dir` is `None`: the decimated in-memory copies are still kept); runs the
     /// diagnosis made by `diagnosis` (given the trace specification).
     pub fn new(
         scenario: &Scenario,
-        dir: &Path,
+        dir: Option<&Path>,
         record: bool,
         diagnosis: Option<&dyn Fn(&TraceSpec<'_>) -> Result<DiagnosisRun>>,
     ) -> Result<Self> {
-        let trace_dir = dir.join("trace");
-        std::fs::create_dir_all(&trace_dir)?;
+        let trace_dir = dir.map(|d| d.join("trace"));
+        if let Some(t) = &trace_dir {
+            std::fs::create_dir_all(t)?;
+        }
+        let trace_file = |name: &str| trace_dir.as_ref().map(|t| t.join(name));
         let rates = scenario.rates;
         let vehicle_rows = (scenario.duration * rates.vehicle).ceil() as u64 + 1;
         let motor_rows = (scenario.duration * rates.motor_control).ceil() as u64 + 1;
@@ -120,7 +124,7 @@ impl Collector {
             ScenarioKind::Vehicle => (
                 Some(Table::new(
                     VEHICLE_TRACE.to_vec(),
-                    Some(&trace_dir.join("vehicle.csv")),
+                    trace_file("vehicle.csv").as_deref(),
                     vehicle_rows,
                     1,
                 )?),
@@ -135,13 +139,13 @@ impl Collector {
             .map(|m| {
                 Table::new(
                     MOTOR_TRACE.to_vec(),
-                    Some(&trace_dir.join(format!("motor_{m}.csv"))),
+                    trace_file(&format!("motor_{m}.csv")).as_deref(),
                     motor_rows,
                     motor_stride,
                 )
             })
             .collect::<Result<_>>()?;
-        let recorder = if record {
+        let recorder = if let (true, Some(dir)) = (record, dir) {
             Some(CsvRecorder::create(
                 &dir.join("record"),
                 vehicle.is_some(),
@@ -151,7 +155,7 @@ impl Collector {
             None
         };
         let spec = TraceSpec {
-            dir: Some(&trace_dir),
+            dir: trace_dir.as_deref(),
             vehicle_samples: if scenario.kind == ScenarioKind::Vehicle {
                 vehicle_rows
             } else {

@@ -42,32 +42,49 @@ pub struct SimulateConfig {
 pub fn load_scenario(path: &Path) -> Result<(Scenario, Setup)> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let scenario = parse(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
-    let setup = Setup::of(&scenario).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    scenario_from_text(&text, &path.display().to_string())
+}
+
+/// Validates a scenario's text; `origin` (a file name) prefixes the errors.
+pub fn scenario_from_text(text: &str, origin: &str) -> Result<(Scenario, Setup)> {
+    let scenario = parse(text).map_err(|e| anyhow!("{origin}: {e}"))?;
+    let setup = Setup::of(&scenario).map_err(|e| anyhow!("{origin}: {e}"))?;
     Ok((scenario, setup))
 }
 
 impl SimulateConfig {
     /// Validates the arguments before any work.
     pub fn new(path: &Path, out: Option<&Path>, record: bool, plots: bool) -> Result<Self> {
-        let (scenario, setup) = load_scenario(path)?;
-        let out = out
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let mut cfg = Self::from_text(&text, &path.display().to_string())?;
+        cfg.path = path.to_path_buf();
+        if let Some(out) = out {
+            cfg.out = out.to_path_buf();
+        }
+        cfg.record = record;
+        cfg.plots = plots;
+        Ok(cfg)
+    }
+
+    /// A configuration from a scenario's text (no file): output `out/NAME`, no recording, plots.
+    pub fn from_text(text: &str, origin: &str) -> Result<Self> {
+        let (scenario, setup) = scenario_from_text(text, origin)?;
+        let out = PathBuf::from("out").join(&scenario.name);
         let mut model = wheeldiag_sim::nominal::vehicle_model(&setup.vehicle, &setup.motor);
         let mut diagnosis = DiagnoserConfig::default();
         crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis)
-            .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            .map_err(|e| anyhow!("{origin}: {e}"))?;
         Ok(SimulateConfig {
             motor_model: crate::diagnose_run::motor_model(&setup.motor),
             model,
             diagnosis,
-            path: path.to_path_buf(),
+            path: PathBuf::from(origin),
             scenario,
             setup,
             out,
-            record,
-            plots,
+            record: false,
+            plots: true,
         })
     }
 }
@@ -125,6 +142,47 @@ fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
     Ok(())
 }
 
+/// The result of [`run_in_memory`].
+pub struct MemoryRun {
+    /// The diagnosis, as `diagnosis.json` would hold it.
+    pub diagnosis: DiagnosisFile,
+    /// The decimated traces (plant, measurements, residuals, thresholds).
+    pub collector: Collector,
+    /// The run loop's summary.
+    pub run: RunSummary,
+}
+
+/// Simulates and diagnoses `cfg`'s scenario without writing any file (tests, campaigns).
+pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
+    let vehicle_dt = 1.0 / cfg.scenario.rates.vehicle;
+    let motor_dt = 1.0 / cfg.scenario.rates.motor_control;
+    let make = |trace: &TraceSpec<'_>| match cfg.scenario.kind {
+        ScenarioKind::Vehicle => DiagnosisRun::vehicle(
+            cfg.model,
+            cfg.motor_model,
+            cfg.diagnosis,
+            vehicle_dt,
+            motor_dt,
+            trace,
+        ),
+        ScenarioKind::MotorBench => {
+            DiagnosisRun::bench(cfg.motor_model, cfg.diagnosis, motor_dt, trace)
+        }
+    };
+    let mut collector = Collector::new(&cfg.scenario, None, false, Some(&make))?;
+    let run = run(&cfg.scenario, &cfg.setup, &mut collector)?;
+    collector.finish()?;
+    let events = match &mut collector.diagnosis {
+        Some(d) => d.finish()?,
+        None => Vec::new(),
+    };
+    Ok(MemoryRun {
+        diagnosis: DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, events),
+        collector,
+        run,
+    })
+}
+
 /// Runs the simulation and writes everything; the output folder appears only if all succeeded.
 pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     let out = OutputDir::create(&cfg.out)?;
@@ -144,7 +202,7 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
             DiagnosisRun::bench(cfg.motor_model, cfg.diagnosis, motor_dt, trace)
         }
     };
-    let mut collector = Collector::new(&cfg.scenario, &dir, cfg.record, Some(&make))?;
+    let mut collector = Collector::new(&cfg.scenario, Some(&dir), cfg.record, Some(&make))?;
     let started = Instant::now();
     let summary = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
@@ -158,7 +216,9 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     };
     let diagnosis = DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, events);
     std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
-    std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;
+    if cfg.path.is_file() {
+        std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;
+    }
     let plots = if cfg.plots {
         crate::figures::draw(&cfg.scenario, &collector, &dir)?
             .into_iter()

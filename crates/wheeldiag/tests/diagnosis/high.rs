@@ -1,0 +1,1 @@
+//! Section 2: high-level residuals against the simulator.
