@@ -31,7 +31,7 @@ impl ActiveFault {
             FaultKind::Gain => x * self.value,
             FaultKind::Stuck => *self.stuck.get_or_insert(x),
             FaultKind::Drift => x + self.value * (t - self.start),
-            FaultKind::Noise => x + self.value * self.noise.next(),
+            FaultKind::Noise => x + self.value * self.noise.draw(),
             FaultKind::Dropout => f64::NAN,
         }
     }

@@ -79,7 +79,7 @@ fn standstill_start_accelerates_as_the_hand_calculation_says() {
     let speeds: Vec<f64> = k.vehicle.iter().map(|(_, t)| t.state.vx).collect();
     assert!(speeds.windows(2).all(|w| w[1] >= w[0] - 1e-9));
     // Mean acceleration over 1..3 s against F = 4 T / r - road load, m_eff = m + 4 I / r^2.
-    let at = |t: f64| k.vehicle[(t * 1000.0) as usize].1.clone();
+    let at = |t: f64| k.vehicle[(t * 1000.0) as usize].1;
     let torque: f64 = k.vehicle[1500..2999]
         .iter()
         .map(|(_, t)| t.torque_delivered.iter().sum::<f64>())

@@ -88,6 +88,9 @@ pub const MOTOR_TRACE: [&str; 18] = [
     "ic",
 ];
 
+/// Builds the diagnosis of a run once the trace files are known.
+pub type MakeDiagnosis<'a> = &'a dyn Fn(&TraceSpec<'_>) -> Result<DiagnosisRun>;
+
 /// Collects one run.
 pub struct Collector {
     /// The vehicle trace (vehicle scenarios).
@@ -110,7 +113,7 @@ impl Collector {
         scenario: &Scenario,
         dir: Option<&Path>,
         record: bool,
-        diagnosis: Option<&dyn Fn(&TraceSpec<'_>) -> Result<DiagnosisRun>>,
+        diagnosis: Option<MakeDiagnosis<'_>>,
     ) -> Result<Self> {
         let trace_dir = dir.map(|d| d.join("trace"));
         if let Some(t) = &trace_dir {

@@ -67,6 +67,27 @@ impl SimulateConfig {
         Ok(cfg)
     }
 
+    /// The integrated diagnoser for this scenario (vehicle or bench), tracing as `trace` says.
+    pub fn diagnosis_run(&self, trace: &TraceSpec<'_>) -> Result<DiagnosisRun> {
+        let motor_dt = 1.0 / self.scenario.rates.motor_control;
+        match self.scenario.kind {
+            ScenarioKind::Vehicle => {
+                let vehicle_dt = 1.0 / self.scenario.rates.vehicle;
+                DiagnosisRun::vehicle(
+                    self.model,
+                    self.motor_model,
+                    self.diagnosis,
+                    vehicle_dt,
+                    motor_dt,
+                    trace,
+                )
+            }
+            ScenarioKind::MotorBench => {
+                DiagnosisRun::bench(self.motor_model, self.diagnosis, motor_dt, trace)
+            }
+        }
+    }
+
     /// A configuration from a scenario's text (no file): output `out/NAME`, no recording, plots.
     pub fn from_text(text: &str, origin: &str) -> Result<Self> {
         let (scenario, setup) = scenario_from_text(text, origin)?;
@@ -154,21 +175,7 @@ pub struct MemoryRun {
 
 /// Simulates and diagnoses `cfg`'s scenario without writing any file (tests, campaigns).
 pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
-    let vehicle_dt = 1.0 / cfg.scenario.rates.vehicle;
-    let motor_dt = 1.0 / cfg.scenario.rates.motor_control;
-    let make = |trace: &TraceSpec<'_>| match cfg.scenario.kind {
-        ScenarioKind::Vehicle => DiagnosisRun::vehicle(
-            cfg.model,
-            cfg.motor_model,
-            cfg.diagnosis,
-            vehicle_dt,
-            motor_dt,
-            trace,
-        ),
-        ScenarioKind::MotorBench => {
-            DiagnosisRun::bench(cfg.motor_model, cfg.diagnosis, motor_dt, trace)
-        }
-    };
+    let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
     let mut collector = Collector::new(&cfg.scenario, None, false, Some(&make))?;
     let run = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
@@ -187,21 +194,7 @@ pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
 pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     let out = OutputDir::create(&cfg.out)?;
     let dir = out.path().to_path_buf();
-    let vehicle_dt = 1.0 / cfg.scenario.rates.vehicle;
-    let motor_dt = 1.0 / cfg.scenario.rates.motor_control;
-    let make = |trace: &TraceSpec<'_>| match cfg.scenario.kind {
-        ScenarioKind::Vehicle => DiagnosisRun::vehicle(
-            cfg.model,
-            cfg.motor_model,
-            cfg.diagnosis,
-            vehicle_dt,
-            motor_dt,
-            trace,
-        ),
-        ScenarioKind::MotorBench => {
-            DiagnosisRun::bench(cfg.motor_model, cfg.diagnosis, motor_dt, trace)
-        }
-    };
+    let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
     let mut collector = Collector::new(&cfg.scenario, Some(&dir), cfg.record, Some(&make))?;
     let started = Instant::now();
     let summary = run(&cfg.scenario, &cfg.setup, &mut collector)?;

@@ -64,7 +64,7 @@ impl Channel {
     #[inline]
     pub fn healthy(&mut self, truth: f64) -> f64 {
         let noise = if self.noise_std > 0.0 {
-            self.noise_std * self.gauss.next()
+            self.noise_std * self.gauss.draw()
         } else {
             0.0
         };

@@ -67,7 +67,7 @@ impl Maker<'_> {
         target: Option<FaultTarget>,
     ) -> Channel {
         let (noise, res, bias) = if self.noisy {
-            let bias = bias_std * GaussStream::new(self.seed, bias_stream).next();
+            let bias = bias_std * GaussStream::new(self.seed, bias_stream).draw();
             (noise, res, bias)
         } else {
             (0.0, 0.0, 0.0)

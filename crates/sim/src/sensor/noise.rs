@@ -31,7 +31,7 @@ impl GaussStream {
 
     /// A standard-normal draw.
     #[inline]
-    pub fn next(&mut self) -> f64 {
+    pub fn draw(&mut self) -> f64 {
         StandardNormal.sample(&mut self.rng)
     }
 }
@@ -59,9 +59,9 @@ mod tests {
         let mut a = GaussStream::new(7, 3);
         let mut b = GaussStream::new(7, 3);
         let mut c = GaussStream::new(7, 4);
-        let xa: Vec<f64> = (0..5).map(|_| a.next()).collect();
-        let xb: Vec<f64> = (0..5).map(|_| b.next()).collect();
-        let xc: Vec<f64> = (0..5).map(|_| c.next()).collect();
+        let xa: Vec<f64> = (0..5).map(|_| a.draw()).collect();
+        let xb: Vec<f64> = (0..5).map(|_| b.draw()).collect();
+        let xc: Vec<f64> = (0..5).map(|_| c.draw()).collect();
         assert_eq!(xa, xb);
         assert_ne!(xa, xc);
     }
@@ -70,7 +70,7 @@ mod tests {
     fn draws_have_unit_variance() {
         let mut g = GaussStream::new(1, 1);
         let n = 20_000;
-        let xs: Vec<f64> = (0..n).map(|_| g.next()).collect();
+        let xs: Vec<f64> = (0..n).map(|_| g.draw()).collect();
         let mean = xs.iter().sum::<f64>() / n as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
         assert!(mean.abs() < 0.03, "{mean}");

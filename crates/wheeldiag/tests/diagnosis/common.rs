@@ -25,7 +25,7 @@ pub fn repo_scenario(path: &str) -> String {
 }
 
 /// The first event naming `fault` that starts in `[start, end + 0.5]` (spec scoring rule).
-pub fn answer<'a>(d: &'a DiagnosisFile, start: f64, end: f64) -> Option<&'a Event> {
+pub fn answer(d: &DiagnosisFile, start: f64, end: f64) -> Option<&Event> {
     d.events
         .iter()
         .find(|e| e.detected_at >= start && e.detected_at <= end + 0.5)
