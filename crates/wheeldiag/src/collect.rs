@@ -2,7 +2,8 @@
 //! commands) and, with `--record`, the measurement logs; keeps decimated columns for the plots.
 
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
-use crate::record::CsvRecorder;
+use crate::log::Format;
+use crate::record::Recorder;
 use crate::table::Table;
 use anyhow::Result;
 use std::ops::ControlFlow;
@@ -101,7 +102,7 @@ pub struct Collector {
     pub motor_names: Vec<&'static str>,
     /// The diagnosis of the run (vehicle scenarios).
     pub diagnosis: Option<DiagnosisRun>,
-    recorder: Option<CsvRecorder>,
+    recorder: Option<Recorder>,
     error: Option<anyhow::Error>,
 }
 
@@ -112,7 +113,7 @@ impl Collector {
     pub fn new(
         scenario: &Scenario,
         dir: Option<&Path>,
-        record: bool,
+        record: Option<Format>,
         diagnosis: Option<MakeDiagnosis<'_>>,
     ) -> Result<Self> {
         let trace_dir = dir.map(|d| d.join("trace"));
@@ -148,9 +149,10 @@ impl Collector {
                 )
             })
             .collect::<Result<_>>()?;
-        let recorder = if let (true, Some(dir)) = (record, dir) {
-            Some(CsvRecorder::create(
+        let recorder = if let (Some(format), Some(dir)) = (record, dir) {
+            Some(Recorder::create(
                 &dir.join("record"),
+                format,
                 vehicle.is_some(),
                 &motor_names,
             )?)
@@ -188,6 +190,14 @@ impl Collector {
                 self.error = Some(e);
                 ControlFlow::Break(())
             }
+        }
+    }
+
+    /// The first error a callback met (it then stopped the run), if any.
+    pub fn take_error(&mut self) -> Result<()> {
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
         }
     }
 

@@ -1,9 +1,8 @@
-//! Measurement logs of `spec/channels.md` (`simulate --record`): `vehicle.csv`, `motor_W.csv`
-//! per wheel (or `motor_bench.csv`) and `meta.toml`. A missing sample (NaN) is an empty field.
-//! Numbers are written in Rust's shortest round-trip form, so a replay reads back the exact
-//! values the live diagnoser saw.
+//! Measurement logs of `spec/channels.md` (`simulate --record`): `vehicle.EXT`, `motor_W.EXT`
+//! per wheel (or `motor_bench.EXT`) and `meta.toml`, in any format of [`crate::log`]. Values
+//! are written exactly, so a replay reads back the very samples the live diagnoser saw.
 
-use crate::csvlog::CsvLog;
+use crate::log::{self, Format, RowSink};
 use anyhow::{Context, Result};
 use std::path::Path;
 use wheeldiag_core::{MotorSample, VehicleSample};
@@ -30,53 +29,45 @@ pub const VEHICLE_COLUMNS: [&str; 15] = [
 /// Motor log columns, in order.
 pub const MOTOR_COLUMNS: [&str; 7] = ["t", "ia", "ib", "theta", "omega_r", "vd", "vq"];
 
-/// Writes a recording folder's logs.
-pub struct CsvRecorder {
-    vehicle: Option<CsvLog>,
-    motors: Vec<(String, CsvLog)>,
+/// Writes a recording folder's logs in one format.
+pub struct Recorder {
+    vehicle: Option<Box<dyn RowSink>>,
+    motors: Vec<Box<dyn RowSink>>,
 }
 
-impl CsvRecorder {
-    /// Opens the logs in `dir`: `vehicle.csv` if `vehicle`, and `motor_NAME.csv` for each motor
+impl Recorder {
+    /// Opens the logs in `dir`: `vehicle.EXT` if `vehicle`, and `motor_NAME.EXT` for each motor
     /// name (`fl`, ..., or `bench`).
-    pub fn create(dir: &Path, vehicle: bool, motors: &[&str]) -> Result<Self> {
+    pub fn create(dir: &Path, format: Format, vehicle: bool, motors: &[&str]) -> Result<Self> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        let ext = format.extension();
         let vehicle = if vehicle {
-            Some(CsvLog::create(&dir.join("vehicle.csv"), &VEHICLE_COLUMNS)?)
+            Some(log::create(
+                &dir.join(format!("vehicle.{ext}")),
+                &VEHICLE_COLUMNS,
+            )?)
         } else {
             None
         };
         let motors = motors
             .iter()
-            .map(|m| {
-                Ok((
-                    m.to_string(),
-                    CsvLog::create(&dir.join(format!("motor_{m}.csv")), &MOTOR_COLUMNS)?,
-                ))
-            })
-            .collect::<Result<_>>()?;
-        Ok(CsvRecorder { vehicle, motors })
+            .map(|m| log::create(&dir.join(format!("motor_{m}.{ext}")), &MOTOR_COLUMNS))
+            .collect::<Result<_, _>>()?;
+        Ok(Recorder { vehicle, motors })
     }
 
     /// Appends one vehicle sample.
     pub fn vehicle(&mut self, s: &VehicleSample) -> Result<()> {
         if let Some(log) = &mut self.vehicle {
-            let o = s.omega;
-            let c = s.torque_cmd;
-            log.row(&[
-                s.t, s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, o[0], o[1], o[2], o[3], c[0],
-                c[1], c[2], c[3],
-            ])?;
+            log.write_row(&vehicle_row(s))?;
         }
         Ok(())
     }
 
-    /// Appends one sample of motor number `index` (in the order given to [`create`]).
-    ///
-    /// [`create`]: CsvRecorder::create
+    /// Appends one sample of motor number `index` (in the order given to [`Recorder::create`]).
     pub fn motor(&mut self, index: usize, s: &MotorSample) -> Result<()> {
-        if let Some((_, log)) = self.motors.get_mut(index) {
-            log.row(&[s.t, s.ia, s.ib, s.theta, s.omega_r, s.vd, s.vq])?;
+        if let Some(log) = self.motors.get_mut(index) {
+            log.write_row(&[s.t, s.ia, s.ib, s.theta, s.omega_r, s.vd, s.vq])?;
         }
         Ok(())
     }
@@ -86,9 +77,18 @@ impl CsvRecorder {
         if let Some(v) = self.vehicle {
             v.finish()?;
         }
-        for (_, m) in self.motors {
+        for m in self.motors {
             m.finish()?;
         }
         Ok(())
     }
+}
+
+/// A vehicle sample as a row of [`VEHICLE_COLUMNS`].
+pub fn vehicle_row(s: &VehicleSample) -> [f64; 15] {
+    let (o, c) = (s.omega, s.torque_cmd);
+    [
+        s.t, s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, o[0], o[1], o[2], o[3], c[0], c[1],
+        c[2], c[3],
+    ]
 }

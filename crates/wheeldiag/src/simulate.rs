@@ -4,6 +4,7 @@
 use crate::collect::Collector;
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::diagnosis::DiagnosisFile;
+use crate::log::Format;
 use crate::output::OutputDir;
 use anyhow::{Context, Result, anyhow};
 use std::path::{Path, PathBuf};
@@ -26,8 +27,8 @@ pub struct SimulateConfig {
     pub setup: Setup,
     /// Output folder.
     pub out: PathBuf,
-    /// Write `record/`.
-    pub record: bool,
+    /// Write `record/` in this format.
+    pub record: Option<Format>,
     /// Draw the PNG plots.
     pub plots: bool,
     /// The diagnoser's nominal vehicle model (preset fit plus `[diagnosis] model.*`).
@@ -54,7 +55,12 @@ pub fn scenario_from_text(text: &str, origin: &str) -> Result<(Scenario, Setup)>
 
 impl SimulateConfig {
     /// Validates the arguments before any work.
-    pub fn new(path: &Path, out: Option<&Path>, record: bool, plots: bool) -> Result<Self> {
+    pub fn new(
+        path: &Path,
+        out: Option<&Path>,
+        record: Option<Format>,
+        plots: bool,
+    ) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("cannot read {}", path.display()))?;
         let mut cfg = Self::from_text(&text, &path.display().to_string())?;
@@ -104,7 +110,7 @@ impl SimulateConfig {
             scenario,
             setup,
             out,
-            record: false,
+            record: None,
             plots: true,
         })
     }
@@ -129,6 +135,7 @@ pub struct SimulateReport {
 fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
     let mut doc = toml::Table::new();
     doc.insert("kind".into(), s.kind.as_str().into());
+    doc.insert("scenario".into(), s.name.clone().into());
     doc.insert("park".into(), "q-on-a".into());
     doc.insert("voltage_delay_samples".into(), toml::Value::Integer(0));
     let table = |c: &wheeldiag_sim::scenario::PresetChoice| {
@@ -176,7 +183,7 @@ pub struct MemoryRun {
 /// Simulates and diagnoses `cfg`'s scenario without writing any file (tests, campaigns).
 pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
     let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
-    let mut collector = Collector::new(&cfg.scenario, None, false, Some(&make))?;
+    let mut collector = Collector::new(&cfg.scenario, None, None, Some(&make))?;
     let run = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
     let events = match &mut collector.diagnosis {
@@ -200,7 +207,7 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     let summary = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
     let seconds = started.elapsed().as_secs_f64();
-    if cfg.record {
+    if cfg.record.is_some() {
         write_meta(&dir.join("record"), &cfg.scenario)?;
     }
     let events = match &mut collector.diagnosis {

@@ -2,7 +2,8 @@
 //! memory for the plots (at most about [`KEEP_ROWS`] rows, so memory stays flat however long
 //! the run).
 
-use crate::csvlog::CsvLog;
+use crate::log::RowSink;
+use crate::log::csv::CsvSink;
 use anyhow::Result;
 use std::path::Path;
 
@@ -12,7 +13,7 @@ pub const KEEP_ROWS: u64 = 40_000;
 /// A CSV trace with a plotting copy.
 pub struct Table {
     names: Vec<&'static str>,
-    csv: Option<CsvLog>,
+    csv: Option<CsvSink>,
     csv_stride: u64,
     keep_stride: u64,
     rows: u64,
@@ -29,7 +30,7 @@ impl Table {
         csv_stride: u64,
     ) -> Result<Self> {
         let csv = match path {
-            Some(p) => Some(CsvLog::create(p, &names)?),
+            Some(p) => Some(CsvSink::create(p, &names)?),
             None => None,
         };
         let keep_stride = expected_rows.div_ceil(KEEP_ROWS).max(1);
@@ -52,7 +53,7 @@ impl Table {
         if self.rows % self.csv_stride == 0
             && let Some(csv) = &mut self.csv
         {
-            csv.row(values)?;
+            csv.write_row(values)?;
         }
         if self.rows % self.keep_stride == 0 {
             for (col, v) in self.kept.iter_mut().zip(values) {
@@ -76,7 +77,7 @@ impl Table {
     /// Flushes the CSV file.
     pub fn finish(&mut self) -> Result<()> {
         if let Some(csv) = self.csv.take() {
-            csv.finish()?;
+            Box::new(csv).finish()?;
         }
         Ok(())
     }

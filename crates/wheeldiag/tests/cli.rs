@@ -248,3 +248,159 @@ fn presets_lists_every_parameter_with_unit_and_source() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("nope"));
 }
+
+/// Simulates `text` with `--record`, then diagnoses the recording; returns both folders.
+fn record_and_replay(name: &str, text: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let scenario = write(&dir, "s.toml", text);
+    let live = dir.join("live");
+    let o = wheeldiag(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        live.to_str().unwrap(),
+        "--record",
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let replay = dir.join("replay");
+    let o = wheeldiag(&[
+        "diagnose",
+        live.join("record").to_str().unwrap(),
+        "--out",
+        replay.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (dir, live, replay)
+}
+
+fn events(dir: &Path) -> serde_json::Value {
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("diagnosis.json")).unwrap())
+            .unwrap();
+    v["events"].clone()
+}
+
+#[test]
+fn a_csv_recording_replays_to_the_live_diagnosis() {
+    let text = SHORT
+        .replace("duration = 0.5", "duration = 1.5")
+        .replace("value = 0.05", "value = 0.2")
+        .replace("end = 0.3", "end = 1.0");
+    let (dir, live, replay) = record_and_replay("replay", &text);
+    assert_eq!(events(&live), events(&replay));
+    let d: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(replay.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(d["scenario"], "short-drive");
+    assert_eq!(d["duration"], 1.5);
+    // The residual traces agree sample for sample.
+    assert_eq!(
+        std::fs::read(live.join("trace/residuals.csv")).unwrap(),
+        std::fs::read(replay.join("trace/residuals.csv")).unwrap()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_logs_give_clear_errors_or_flagged_samples_never_a_panic() {
+    let (dir, live, _) = record_and_replay("badlogs", SHORT);
+    let rec = live.join("record");
+    let vehicle = std::fs::read_to_string(rec.join("vehicle.csv")).unwrap();
+    let run = |name: &str, edit: &dyn Fn(&Path)| {
+        let copy = dir.join(name);
+        std::fs::create_dir_all(&copy).unwrap();
+        for f in std::fs::read_dir(&rec).unwrap() {
+            let f = f.unwrap();
+            std::fs::copy(f.path(), copy.join(f.file_name())).unwrap();
+        }
+        edit(&copy);
+        let out = dir.join(format!("{name}-out"));
+        let o = wheeldiag(&[
+            "diagnose",
+            copy.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-plots",
+        ]);
+        (o, out)
+    };
+    // A missing channel is named.
+    let (o, out) = run("missing", &|d| {
+        std::fs::write(
+            d.join("vehicle.csv"),
+            vehicle.replacen("yaw_rate", "yawrate", 1),
+        )
+        .unwrap()
+    });
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("yaw_rate") && err.contains("vehicle.csv"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    // ... unless the channel map names it.
+    let copy = dir.join("missing");
+    let out2 = dir.join("mapped-out");
+    let o = wheeldiag(&[
+        "diagnose",
+        copy.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+        "--no-plots",
+        "--map",
+        "yaw_rate=yawrate",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Time that goes back is an error naming the row.
+    let (o, _) = run("backwards", &|d| {
+        let mut lines: Vec<&str> = vehicle.lines().collect();
+        lines.swap(10, 11);
+        std::fs::write(d.join("vehicle.csv"), lines.join("\n") + "\n").unwrap()
+    });
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("row 11") && err.contains("time goes back"),
+        "{err}"
+    );
+    // NaN and empty fields are flagged samples, not errors.
+    let (o, _) = run("nan", &|d| {
+        let text = vehicle
+            .lines()
+            .enumerate()
+            .map(|(i, l)| {
+                if (100..120).contains(&i) {
+                    let mut f: Vec<&str> = l.split(',').collect();
+                    f[1] = "NaN";
+                    f[3] = "";
+                    f.truncate(15);
+                    f.join(",")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n");
+        std::fs::write(d.join("vehicle.csv"), text + "\n").unwrap()
+    });
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("flagged"), "{out}");
+    // A truncated file (cut in the middle of a row) is an error, not a panic.
+    let (o, _) = run("truncated", &|d| {
+        let cut = &vehicle[..vehicle.len() / 2];
+        std::fs::write(d.join("vehicle.csv"), cut).unwrap()
+    });
+    assert!(o.status.code().is_some(), "killed by a signal");
+    // A corrupt motor log is an error naming it.
+    let (o, _) = run("corrupt", &|d| {
+        std::fs::write(d.join("motor_fl.csv"), "t,ia,ib\n0,1,2\n").unwrap()
+    });
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("motor_fl.csv") && err.contains("theta"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

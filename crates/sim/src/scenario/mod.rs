@@ -5,11 +5,13 @@
 //! and the line ([`ScenarioError`]).
 
 mod error;
+mod meta;
 mod raw;
 mod signal;
 mod validate;
 
 pub use error::ScenarioError;
+pub use meta::{ChannelSource, Meta, ParkConvention, parse_meta};
 pub use signal::Signal;
 pub use validate::parse;
 

@@ -18,16 +18,25 @@ pub fn parse(src: &str) -> Result<Scenario, ScenarioError> {
     Validator { lines: &lines }.scenario(raw)
 }
 
-struct Validator<'a> {
+pub(crate) struct Validator<'a> {
     lines: &'a Lines,
 }
 
-impl Validator<'_> {
-    fn line<T>(&self, s: &Spanned<T>) -> usize {
+impl<'a> Validator<'a> {
+    pub(crate) fn new(lines: &'a Lines) -> Self {
+        Validator { lines }
+    }
+
+    pub(crate) fn line<T>(&self, s: &Spanned<T>) -> usize {
         self.lines.line_of(s.span().start)
     }
 
-    fn err<T>(&self, at: &Spanned<T>, key: &str, msg: impl Into<String>) -> ScenarioError {
+    pub(crate) fn err<T>(
+        &self,
+        at: &Spanned<T>,
+        key: &str,
+        msg: impl Into<String>,
+    ) -> ScenarioError {
         ScenarioError::new(Some(self.line(at)), key, msg)
     }
 
@@ -177,7 +186,7 @@ impl Validator<'_> {
         })
     }
 
-    fn overrides(&self, table: RawOverrides) -> Vec<Override> {
+    pub(crate) fn overrides(&self, table: RawOverrides) -> Vec<Override> {
         table
             .into_iter()
             .map(|(k, v)| Override {
@@ -190,7 +199,7 @@ impl Validator<'_> {
 
     /// A `[vehicle]`/`[motor]`/`[sensors]` table: `preset = "..."` plus overrides, each checked
     /// against the preset's parameter names and types. `extra` keys are taken out first.
-    fn preset(
+    pub(crate) fn preset(
         &self,
         table: Option<Spanned<RawOverrides>>,
         kind: PresetKind,
@@ -404,7 +413,7 @@ impl Validator<'_> {
         })
     }
 
-    fn rates(&self, r: Option<super::raw::RawRates>) -> Result<Rates, ScenarioError> {
+    pub(crate) fn rates(&self, r: Option<super::raw::RawRates>) -> Result<Rates, ScenarioError> {
         let mut rates = Rates::default();
         let Some(r) = r else { return Ok(rates) };
         let positive = |x: f64| x > 0.0;

@@ -1,0 +1,229 @@
+//! `meta.toml` of a recording folder (`spec/channels.md`): the hardware tables of a scenario
+//! (`[vehicle]`, `[motor]`, `[diagnosis]`), the angle convention of `theta`, the voltage delay,
+//! and extensions: `scenario` (the name of the run that was recorded), `[rates]` (nominal log
+//! rates, Hz) and `[channels]` (a channel map for logs whose names differ from ours).
+
+use super::error::{Lines, ScenarioError};
+use super::raw::{RawOverrides, RawRates};
+use super::validate::Validator;
+use super::{Override, PresetChoice, Rates, ScenarioKind};
+use crate::preset::PresetKind;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+/// The Park convention of a recording's `theta` channel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParkConvention {
+    /// Seed paper eq. 31: the q axis on phase a at θ = 0 (this project's convention).
+    QOnA,
+    /// Textbook / drive firmware: the d axis on phase a at θ = 0 (θ_q-on-a = θ_d-on-a + π/2).
+    DOnA,
+}
+
+/// Where one of our channels comes from in a log whose names differ: `value = scale · raw +
+/// offset` of the log's channel `name`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChannelSource {
+    /// The log's channel name.
+    pub name: String,
+    /// Unit scale factor to SI.
+    pub scale: f64,
+    /// Offset added after scaling, in SI units.
+    pub offset: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum RawChannel {
+    Name(String),
+    Full {
+        name: String,
+        #[serde(default)]
+        scale: Option<f64>,
+        #[serde(default)]
+        offset: Option<f64>,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMeta {
+    #[serde(default)]
+    kind: Option<Spanned<String>>,
+    #[serde(default)]
+    park: Option<Spanned<String>>,
+    #[serde(default)]
+    voltage_delay_samples: Option<Spanned<i64>>,
+    #[serde(default)]
+    scenario: Option<String>,
+    #[serde(default)]
+    vehicle: Option<Spanned<RawOverrides>>,
+    #[serde(default)]
+    motor: Option<Spanned<RawOverrides>>,
+    #[serde(default)]
+    diagnosis: Option<Spanned<RawOverrides>>,
+    #[serde(default)]
+    rates: Option<RawRates>,
+    #[serde(default)]
+    channels: Option<BTreeMap<String, Spanned<RawChannel>>>,
+}
+
+/// A validated `meta.toml`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Meta {
+    /// Vehicle or motor bench.
+    pub kind: ScenarioKind,
+    /// Convention of `theta`.
+    pub park: ParkConvention,
+    /// Motor samples by which the drive applies `vd`, `vq` later than their row.
+    pub voltage_delay_samples: u32,
+    /// Name of the recorded run, if given.
+    pub scenario: Option<String>,
+    /// `[vehicle]`.
+    pub vehicle: PresetChoice,
+    /// `[motor]`.
+    pub motor: PresetChoice,
+    /// `[diagnosis]`.
+    pub diagnosis: Vec<Override>,
+    /// `[rates]`, if given.
+    pub rates: Option<Rates>,
+    /// `[channels]`: our channel name → the log's.
+    pub channels: BTreeMap<String, ChannelSource>,
+}
+
+/// Parses and validates a `meta.toml`.
+pub fn parse_meta(src: &str) -> Result<Meta, ScenarioError> {
+    let lines = Lines::new(src);
+    let raw: RawMeta = toml::from_str(src).map_err(|e| {
+        let line = e.span().map(|s| lines.line_of(s.start));
+        ScenarioError::new(line, "", e.message().to_string())
+    })?;
+    let v = Validator::new(&lines);
+    let kind = match &raw.kind {
+        None => ScenarioKind::Vehicle,
+        Some(k) => match k.get_ref().as_str() {
+            "vehicle" => ScenarioKind::Vehicle,
+            "motor-bench" => ScenarioKind::MotorBench,
+            other => {
+                return Err(v.err(
+                    k,
+                    "kind",
+                    format!("must be \"vehicle\" or \"motor-bench\", got {other:?}"),
+                ));
+            }
+        },
+    };
+    let park = match &raw.park {
+        None => ParkConvention::QOnA,
+        Some(p) => match p.get_ref().as_str() {
+            "q-on-a" => ParkConvention::QOnA,
+            "d-on-a" => ParkConvention::DOnA,
+            other => {
+                return Err(v.err(
+                    p,
+                    "park",
+                    format!("must be \"q-on-a\" or \"d-on-a\", got {other:?}"),
+                ));
+            }
+        },
+    };
+    let voltage_delay_samples = match &raw.voltage_delay_samples {
+        None => 0,
+        Some(d) => u32::try_from(*d.get_ref())
+            .ok()
+            .filter(|n| *n <= 100)
+            .ok_or_else(|| {
+                v.err(
+                    d,
+                    "voltage_delay_samples",
+                    format!("must be 0..=100, got {}", d.get_ref()),
+                )
+            })?,
+    };
+    let vehicle = v.preset(raw.vehicle, PresetKind::Vehicle, "e-class-sedan", &[])?;
+    let motor = v.preset(raw.motor, PresetKind::Motor, "ac6-100kw-ipmsm", &[])?;
+    let diagnosis = raw
+        .diagnosis
+        .map(|d| v.overrides(d.into_inner()))
+        .unwrap_or_default();
+    let rates = match raw.rates {
+        None => None,
+        Some(r) => Some(v.rates(Some(r))?),
+    };
+    let mut channels = BTreeMap::new();
+    for (ours, src) in raw.channels.unwrap_or_default() {
+        let line = v.line(&src);
+        let key = format!("channels.{ours}");
+        let (name, scale, offset) = match src.into_inner() {
+            RawChannel::Name(n) => (n, 1.0, 0.0),
+            RawChannel::Full {
+                name,
+                scale,
+                offset,
+            } => (name, scale.unwrap_or(1.0), offset.unwrap_or(0.0)),
+        };
+        if name.is_empty() || !scale.is_finite() || scale == 0.0 || !offset.is_finite() {
+            return Err(ScenarioError::new(
+                Some(line),
+                key,
+                format!(
+                    "needs a channel name and a finite, non-zero scale, got {name:?}, scale {scale}, offset {offset}"
+                ),
+            ));
+        }
+        channels.insert(
+            ours,
+            ChannelSource {
+                name,
+                scale,
+                offset,
+            },
+        );
+    }
+    Ok(Meta {
+        kind,
+        park,
+        voltage_delay_samples,
+        scenario: raw.scenario,
+        vehicle,
+        motor,
+        diagnosis,
+        rates,
+        channels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_spec_example_parses() {
+        let m = parse_meta(
+            "kind = \"vehicle\"\npark = \"q-on-a\"\n[vehicle]\npreset = \"e-class-sedan\"\n[motor]\npreset = \"ac6-100kw-ipmsm\"\n",
+        )
+        .unwrap();
+        assert_eq!(m.kind, ScenarioKind::Vehicle);
+        assert_eq!(m.park, ParkConvention::QOnA);
+        assert_eq!(m.motor.preset, "ac6-100kw-ipmsm");
+        assert!(m.channels.is_empty());
+    }
+
+    #[test]
+    fn a_channel_map_with_scale_parses_and_bad_entries_name_their_line() {
+        let m = parse_meta(
+            "park = \"d-on-a\"\n[channels]\nyaw_rate = { name = \"YawRate_deg\", scale = 0.0174533 }\nvx = \"VehSpd\"\n",
+        )
+        .unwrap();
+        assert_eq!(m.park, ParkConvention::DOnA);
+        assert_eq!(m.channels["yaw_rate"].name, "YawRate_deg");
+        assert_eq!(m.channels["vx"].scale, 1.0);
+        let e = parse_meta("[channels]\nvx = { name = \"V\", scale = 0.0 }\n").unwrap_err();
+        assert_eq!((e.line, e.key.as_str()), (Some(2), "channels.vx"));
+        let e = parse_meta("park = \"x-on-y\"\n").unwrap_err();
+        assert_eq!(e.key, "park");
+        let e = parse_meta("colour = 1\n").unwrap_err();
+        assert!(e.message.contains("colour"), "{e}");
+    }
+}

@@ -1,0 +1,225 @@
+//! `wheeldiag diagnose RECORDING --out DIR`: replays a recording folder (`spec/channels.md`)
+//! through the same diagnosis session, trace writers and plots as `simulate`, so a recording of
+//! a simulated run gives the live run's `diagnosis.json` events.
+
+use crate::collect::Collector;
+use crate::diagnose_run::{DiagnosisRun, TraceSpec, configure, motor_model};
+use crate::diagnosis::DiagnosisFile;
+use crate::output::OutputDir;
+use crate::replay::{Recording, ReplaySummary, SampleSink, parse_map, replay, rows_hint};
+use anyhow::{Result, anyhow};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use wheeldiag_core::integrated::DiagnoserConfig;
+use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_sim::drive::{DriveOutput, MotorParams};
+use wheeldiag_sim::preset::PresetKind;
+use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
+use wheeldiag_sim::scenario::{DriverSpec, Longitudinal, Rates, Scenario, ScenarioKind, Signal};
+use wheeldiag_sim::setup::resolve;
+use wheeldiag_sim::vehicle::{VehicleParams, VehicleState};
+
+/// A validated `diagnose` invocation.
+pub struct DiagnoseConfig {
+    /// The recording folder.
+    pub recording: Recording,
+    /// Output folder.
+    pub out: PathBuf,
+    /// Draw the PNG plots.
+    pub plots: bool,
+}
+
+/// What a finished `diagnose` did.
+pub struct DiagnoseReport {
+    /// What was read.
+    pub replay: ReplaySummary,
+    /// Wall-clock time, s.
+    pub seconds: f64,
+    /// The diagnosis written.
+    pub diagnosis: DiagnosisFile,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+impl DiagnoseConfig {
+    /// Opens and validates the recording before any work.
+    pub fn new(dir: &Path, out: Option<&Path>, map: &[String], plots: bool) -> Result<Self> {
+        let recording = Recording::open(dir, parse_map(map)?)?;
+        let name = dir
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "recording".into());
+        let out = out
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("out").join(format!("{name}-diagnosis")));
+        Ok(DiagnoseConfig {
+            recording,
+            out,
+            plots,
+        })
+    }
+}
+
+const NAN4: [f64; 4] = [f64::NAN; 4];
+
+/// The plant truth a recording does not have.
+fn no_truth() -> (VehicleTrace, MotorTrace) {
+    let state = VehicleState {
+        vx: f64::NAN,
+        vy: f64::NAN,
+        yaw_rate: f64::NAN,
+        ax: f64::NAN,
+        ay: f64::NAN,
+        x: f64::NAN,
+        y: f64::NAN,
+        psi: f64::NAN,
+        omega: NAN4,
+        kappa: NAN4,
+        alpha: NAN4,
+        fx: NAN4,
+        fy: NAN4,
+        fz: NAN4,
+        wheel_torque: NAN4,
+    };
+    let v = VehicleTrace {
+        state,
+        steer: f64::NAN,
+        torque_delivered: NAN4,
+    };
+    let m = MotorTrace {
+        ia: f64::NAN,
+        ib: f64::NAN,
+        theta_e: f64::NAN,
+        omega_mech: f64::NAN,
+        drive: DriveOutput {
+            vd: f64::NAN,
+            vq: f64::NAN,
+            te: f64::NAN,
+            shaft_torque: f64::NAN,
+            id: f64::NAN,
+            iq: f64::NAN,
+            id_ref: f64::NAN,
+            iq_ref: f64::NAN,
+        },
+    };
+    (v, m)
+}
+
+struct Feed<'a> {
+    collector: &'a mut Collector,
+    truth: (VehicleTrace, MotorTrace),
+}
+
+impl SampleSink for Feed<'_> {
+    fn vehicle(&mut self, s: &VehicleSample) -> Result<()> {
+        let mut v = self.truth.0;
+        v.state.vx = f64::NAN;
+        let _ = Observer::vehicle(self.collector, s, &v);
+        self.collector.take_error()
+    }
+
+    fn motor(&mut self, motor: MotorId, s: &MotorSample) -> Result<()> {
+        let mut m = self.truth.1;
+        m.drive.vd = s.vd;
+        m.drive.vq = s.vq;
+        let _ = Observer::motor(self.collector, motor, s, &m);
+        self.collector.take_error()
+    }
+}
+
+/// The scenario-shaped description of a recording that the trace writers and plots need.
+fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scenario {
+    let m = &rec.meta;
+    Scenario {
+        name: name.to_string(),
+        description: format!("replay of {}", rec.dir.display()),
+        kind: m.kind,
+        duration,
+        seed: 0,
+        vehicle: m.vehicle.clone(),
+        motor: m.motor.clone(),
+        sensors: wheeldiag_sim::scenario::PresetChoice {
+            preset: "production".into(),
+            line: None,
+            overrides: Vec::new(),
+        },
+        noise: true,
+        mu: 1.0,
+        vx0: 0.0,
+        driver: DriverSpec {
+            longitudinal: Longitudinal::Throttle(Signal::Constant(0.0)),
+            steer: Signal::Constant(0.0),
+        },
+        bench: None,
+        rates,
+        diagnosis: m.diagnosis.clone(),
+        faults: Vec::new(),
+    }
+}
+
+/// Replays and diagnoses; the output folder appears only if everything succeeded.
+pub fn execute(cfg: &DiagnoseConfig) -> Result<DiagnoseReport> {
+    let rec = &cfg.recording;
+    let meta = &rec.meta;
+    let vehicle: VehicleParams = resolve(&meta.vehicle, PresetKind::Vehicle)
+        .map_err(|e| anyhow!("{}/meta.toml: {e}", rec.dir.display()))?;
+    let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor)
+        .map_err(|e| anyhow!("{}/meta.toml: {e}", rec.dir.display()))?;
+    let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
+    let mut config = DiagnoserConfig::default();
+    configure(&mut model, &mut config, &meta.diagnosis)
+        .map_err(|e| anyhow!("{}/meta.toml: {e}", rec.dir.display()))?;
+    let rates = meta.rates.unwrap_or_default();
+    let (v_rows, m_rows) = rows_hint(rec)?;
+    let name = meta.scenario.clone().unwrap_or_else(|| "recording".into());
+    let estimate = match meta.kind {
+        ScenarioKind::Vehicle => v_rows as f64 / rates.vehicle,
+        ScenarioKind::MotorBench => m_rows as f64 / rates.motor_control,
+    };
+    let mut scenario = as_scenario(rec, &name, estimate.max(1e-3), rates);
+
+    let out = OutputDir::create(&cfg.out)?;
+    let dir = out.path().to_path_buf();
+    let motor_model = motor_model(&motor);
+    let make = |trace: &TraceSpec<'_>| match meta.kind {
+        ScenarioKind::Vehicle => DiagnosisRun::vehicle(
+            model,
+            motor_model,
+            config,
+            1.0 / rates.vehicle,
+            1.0 / rates.motor_control,
+            trace,
+        ),
+        ScenarioKind::MotorBench => {
+            DiagnosisRun::bench(motor_model, config, 1.0 / rates.motor_control, trace)
+        }
+    };
+    let mut collector = Collector::new(&scenario, Some(&dir), None, Some(&make))?;
+    let started = Instant::now();
+    let summary = {
+        let mut feed = Feed {
+            collector: &mut collector,
+            truth: no_truth(),
+        };
+        replay(rec, &mut feed)?
+    };
+    collector.finish()?;
+    let seconds = started.elapsed().as_secs_f64();
+    scenario.duration = summary.duration;
+    let events = match &mut collector.diagnosis {
+        Some(d) => d.finish()?,
+        None => Vec::new(),
+    };
+    let diagnosis = DiagnosisFile::new(&name, summary.duration, events);
+    std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
+    if cfg.plots {
+        crate::figures::draw(&scenario, &collector, &dir)?;
+    }
+    let out = out.commit()?;
+    Ok(DiagnoseReport {
+        replay: summary,
+        seconds,
+        diagnosis,
+        out,
+    })
+}

@@ -1,0 +1,409 @@
+//! Replay of a recording folder (`spec/channels.md`): its logs, in any format of [`crate::log`],
+//! streamed and merged by time into the sample order of a live run (at one instant the vehicle
+//! sample first, then the motors in wheel order), with the channel map and unit scales of
+//! `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser as missing
+//! (`NaN`) samples at the log's nominal rate, never interpolated; time that does not increase is
+//! an error naming the file and row.
+
+use crate::log::{self, Format, LogError, RowSource};
+use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
+use anyhow::{Context, Result, anyhow, bail};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use wheeldiag_core::math::angle::wrap_2pi;
+use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
+use wheeldiag_sim::scenario::{ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta};
+
+/// A gap longer than this many nominal periods is filled with missing samples.
+const GAP_PERIODS: f64 = 1.5;
+/// At most this many missing samples are inserted for one gap (a longer one is an error: the
+/// log does not belong together).
+const MAX_GAP_SAMPLES: u64 = 10_000_000;
+
+/// A recording folder, opened.
+pub struct Recording {
+    /// The folder.
+    pub dir: PathBuf,
+    /// `meta.toml`.
+    pub meta: Meta,
+    /// The vehicle log (vehicle recordings).
+    pub vehicle: Option<PathBuf>,
+    /// Motor logs: which motor, which file.
+    pub motors: Vec<(MotorId, PathBuf)>,
+}
+
+fn find_log(dir: &Path, stem: &str) -> Option<PathBuf> {
+    Format::ALL
+        .iter()
+        .map(|f| dir.join(format!("{stem}.{}", f.extension())))
+        .find(|p| p.is_file())
+}
+
+/// Parses `--map OURS=THEIRS[*SCALE]` entries.
+pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> {
+    let mut map = BTreeMap::new();
+    for e in entries {
+        let (ours, theirs) = e
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--map {e:?}: expected OURS=THEIRS or OURS=THEIRS*SCALE"))?;
+        let (name, scale) = match theirs.rsplit_once('*') {
+            Some((n, s)) => (
+                n,
+                s.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite() && *x != 0.0)
+                    .ok_or_else(|| {
+                        anyhow!("--map {e:?}: scale {s:?} is not a finite non-zero number")
+                    })?,
+            ),
+            None => (theirs, 1.0),
+        };
+        let known = VEHICLE_COLUMNS
+            .iter()
+            .chain(MOTOR_COLUMNS.iter())
+            .any(|c| *c == ours.trim());
+        if !known {
+            bail!("--map {e:?}: {ours:?} is not a channel of spec/channels.md");
+        }
+        map.insert(
+            ours.trim().to_string(),
+            ChannelSource {
+                name: name.trim().to_string(),
+                scale,
+                offset: 0.0,
+            },
+        );
+    }
+    Ok(map)
+}
+
+impl Recording {
+    /// Opens the folder `dir`; `map` (from `--map`) overrides `meta.toml`'s `[channels]`.
+    pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
+        let meta_path = dir.join("meta.toml");
+        let text = std::fs::read_to_string(&meta_path)
+            .with_context(|| format!("cannot read {}", meta_path.display()))?;
+        let mut meta = parse_meta(&text).map_err(|e| anyhow!("{}: {e}", meta_path.display()))?;
+        meta.channels.extend(map);
+        let vehicle = find_log(dir, "vehicle");
+        let motors: Vec<(MotorId, PathBuf)> = match meta.kind {
+            ScenarioKind::Vehicle => Wheel::ALL
+                .iter()
+                .filter_map(|w| {
+                    find_log(dir, &format!("motor_{w}")).map(|p| (MotorId::Wheel(*w), p))
+                })
+                .collect(),
+            ScenarioKind::MotorBench => find_log(dir, "motor_bench")
+                .map(|p| (MotorId::Bench, p))
+                .into_iter()
+                .collect(),
+        };
+        match meta.kind {
+            ScenarioKind::Vehicle if vehicle.is_none() => {
+                bail!(
+                    "{}: no vehicle log (vehicle.csv, vehicle.parquet or vehicle.mf4)",
+                    dir.display()
+                )
+            }
+            ScenarioKind::MotorBench if motors.is_empty() => {
+                bail!(
+                    "{}: no motor log (motor_bench.csv, .parquet or .mf4)",
+                    dir.display()
+                )
+            }
+            _ => {}
+        }
+        Ok(Recording {
+            dir: dir.to_path_buf(),
+            meta,
+            vehicle,
+            motors,
+        })
+    }
+}
+
+/// One log mapped onto our channels, checked row by row.
+struct MappedLog {
+    src: Box<dyn RowSource>,
+    /// For each of our channels: (column in the log, scale, offset).
+    map: Vec<(usize, f64, f64)>,
+    raw: Vec<f64>,
+    row: u64,
+    last_t: f64,
+    dt: Option<f64>,
+    /// Missing samples still to emit before `pending`.
+    gap_left: u64,
+    pending: Option<Vec<f64>>,
+    /// Flagged samples: rows with a missing (NaN) value, and inserted gap samples.
+    pub flagged: u64,
+}
+
+impl MappedLog {
+    fn open(
+        path: &Path,
+        ours: &[&str],
+        channels: &BTreeMap<String, ChannelSource>,
+        dt: Option<f64>,
+    ) -> Result<Self, LogError> {
+        let src = log::open(path)?;
+        let cols = src.columns();
+        let mut map = Vec::with_capacity(ours.len());
+        for name in ours {
+            let (theirs, scale, offset) = match channels.get(*name) {
+                Some(c) => (c.name.as_str(), c.scale, c.offset),
+                None => (*name, 1.0, 0.0),
+            };
+            let Some(i) = cols.iter().position(|c| c == theirs) else {
+                return Err(LogError::MissingChannel {
+                    path: path.to_path_buf(),
+                    channel: if theirs == *name {
+                        theirs.to_string()
+                    } else {
+                        format!("{theirs} (for {name})")
+                    },
+                    present: cols.join(", "),
+                });
+            };
+            map.push((i, scale, offset));
+        }
+        let raw = vec![f64::NAN; cols.len()];
+        Ok(MappedLog {
+            src,
+            map,
+            raw,
+            row: 0,
+            last_t: f64::NEG_INFINITY,
+            dt,
+            gap_left: 0,
+            pending: None,
+            flagged: 0,
+        })
+    }
+
+    fn rows_hint(&self) -> Option<u64> {
+        self.src.rows_hint()
+    }
+
+    /// The next row in our channel order (index 0 is `t`); `None` at the end.
+    fn next(&mut self) -> Result<Option<Vec<f64>>> {
+        if self.gap_left > 0 {
+            self.gap_left -= 1;
+            self.flagged += 1;
+            let t = self.last_t + self.dt.unwrap_or(0.0);
+            self.last_t = t;
+            let mut out = vec![f64::NAN; self.map.len()];
+            out[0] = t;
+            return Ok(Some(out));
+        }
+        if let Some(p) = self.pending.take() {
+            self.last_t = p[0];
+            return Ok(Some(p));
+        }
+        if !self.src.next_row(&mut self.raw)? {
+            return Ok(None);
+        }
+        self.row += 1;
+        let out: Vec<f64> = self
+            .map
+            .iter()
+            .map(|&(i, scale, offset)| self.raw.get(i).map_or(f64::NAN, |v| v * scale + offset))
+            .collect();
+        let t = out[0];
+        let path = self.src.path().display().to_string();
+        if !t.is_finite() {
+            bail!("{path}: row {}: time `t` is missing", self.row);
+        }
+        if t <= self.last_t {
+            bail!(
+                "{path}: row {}: time goes back or repeats, from {} s to {t} s",
+                self.row,
+                self.last_t
+            );
+        }
+        if out.iter().any(|v| v.is_nan()) {
+            self.flagged += 1;
+        }
+        match self.dt {
+            None if self.last_t.is_finite() => self.dt = Some(t - self.last_t),
+            Some(dt) if self.last_t.is_finite() && t - self.last_t > GAP_PERIODS * dt => {
+                let missing = ((t - self.last_t) / dt).round() as u64 - 1;
+                if missing > MAX_GAP_SAMPLES {
+                    bail!("{path}: row {}: a gap of {} s", self.row, t - self.last_t);
+                }
+                if missing > 0 {
+                    self.gap_left = missing;
+                    self.pending = Some(out);
+                    return self.next();
+                }
+            }
+            _ => {}
+        }
+        self.last_t = t;
+        Ok(Some(out))
+    }
+}
+
+/// Receives the merged samples of a replay.
+pub trait SampleSink {
+    /// A vehicle sample.
+    fn vehicle(&mut self, s: &VehicleSample) -> Result<()>;
+    /// A motor sample.
+    fn motor(&mut self, motor: MotorId, s: &MotorSample) -> Result<()>;
+}
+
+/// What a replay read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ReplaySummary {
+    /// Vehicle samples fed (including inserted missing ones).
+    pub vehicle_samples: u64,
+    /// Motor samples fed, all motors.
+    pub motor_samples: u64,
+    /// Samples flagged as missing or with missing channels.
+    pub flagged: u64,
+    /// Time of the last sample plus one period, s.
+    pub duration: f64,
+}
+
+/// Estimated number of rows of the recording's logs: (vehicle, per motor).
+pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
+    let v = match &rec.vehicle {
+        Some(p) => log::open(p)?.rows_hint().unwrap_or(0),
+        None => 0,
+    };
+    let m = match rec.motors.first() {
+        Some((_, p)) => log::open(p)?.rows_hint().unwrap_or(0),
+        None => 0,
+    };
+    Ok((v, m))
+}
+
+/// Streams the recording into `sink` in live order.
+pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySummary> {
+    let channels = &rec.meta.channels;
+    let rates = rec.meta.rates;
+    let mut vehicle = match &rec.vehicle {
+        Some(p) => Some(MappedLog::open(
+            p,
+            &VEHICLE_COLUMNS,
+            channels,
+            rates.map(|r| 1.0 / r.vehicle),
+        )?),
+        None => None,
+    };
+    let mut motors = rec
+        .motors
+        .iter()
+        .map(|(id, p)| {
+            Ok((
+                *id,
+                MappedLog::open(
+                    p,
+                    &MOTOR_COLUMNS,
+                    channels,
+                    rates.map(|r| 1.0 / r.motor_control),
+                )?,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let _ = vehicle.as_ref().map(MappedLog::rows_hint);
+    let delay = rec.meta.voltage_delay_samples as usize;
+    let park_shift = match rec.meta.park {
+        ParkConvention::QOnA => 0.0,
+        ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
+    };
+    let mut v_head = match vehicle.as_mut() {
+        Some(v) => v.next()?,
+        None => None,
+    };
+    let mut m_heads: Vec<Option<Vec<f64>>> = Vec::with_capacity(motors.len());
+    for (_, m) in motors.iter_mut() {
+        m_heads.push(m.next()?);
+    }
+    // Voltage delay: a drive that applies (vd, vq) `delay` samples after its row means the
+    // voltage acting from row k's time is the one logged `delay` rows earlier.
+    let mut voltages: Vec<std::collections::VecDeque<(f64, f64)>> =
+        motors.iter().map(|_| Default::default()).collect();
+    let mut summary = ReplaySummary::default();
+    let mut last_t = 0.0f64;
+    loop {
+        let next_motor = m_heads
+            .iter()
+            .enumerate()
+            .filter_map(|(i, h)| h.as_ref().map(|r| (i, r[0])))
+            .fold(None, |best: Option<(usize, f64)>, (i, t)| match best {
+                Some((_, bt)) if bt <= t => best,
+                _ => Some((i, t)),
+            });
+        let vehicle_first = match (&v_head, next_motor) {
+            (Some(v), Some((_, tm))) => v[0] <= tm,
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
+            (None, None) => break,
+        };
+        if vehicle_first {
+            let Some(r) = v_head.take() else { break };
+            let s = VehicleSample {
+                t: r[0],
+                ax: r[1],
+                ay: r[2],
+                yaw_rate: r[3],
+                vx: r[4],
+                vx_gps: r[5],
+                steer: r[6],
+                omega: [r[7], r[8], r[9], r[10]],
+                torque_cmd: [r[11], r[12], r[13], r[14]],
+            };
+            sink.vehicle(&s)?;
+            summary.vehicle_samples += 1;
+            last_t = last_t.max(s.t);
+            v_head = match vehicle.as_mut() {
+                Some(v) => v.next()?,
+                None => None,
+            };
+        } else if let Some((i, _)) = next_motor {
+            let Some(r) = m_heads[i].take() else { break };
+            let (vd, vq) = if delay == 0 {
+                (r[5], r[6])
+            } else {
+                let q = &mut voltages[i];
+                q.push_back((r[5], r[6]));
+                if q.len() > delay {
+                    q.pop_front().unwrap_or((f64::NAN, f64::NAN))
+                } else {
+                    (f64::NAN, f64::NAN)
+                }
+            };
+            let s = MotorSample {
+                t: r[0],
+                ia: r[1],
+                ib: r[2],
+                theta: if park_shift == 0.0 {
+                    r[3]
+                } else {
+                    wrap_2pi(r[3] + park_shift)
+                },
+                omega_r: r[4],
+                vd,
+                vq,
+            };
+            sink.motor(motors[i].0, &s)?;
+            summary.motor_samples += 1;
+            last_t = last_t.max(s.t);
+            m_heads[i] = motors[i].1.next()?;
+        }
+    }
+    summary.flagged = vehicle.as_ref().map_or(0, |v| v.flagged)
+        + motors.iter().map(|(_, m)| m.flagged).sum::<u64>();
+    // The run lasted until one period after its last sample (of the vehicle log in a vehicle
+    // recording, of the motor log on the bench), as `simulate` counts it.
+    let main_log = match rec.meta.kind {
+        ScenarioKind::Vehicle => vehicle.as_ref(),
+        ScenarioKind::MotorBench => motors.first().map(|(_, m)| m),
+    };
+    summary.duration = match main_log {
+        Some(m) if m.last_t.is_finite() => m.last_t + m.dt.unwrap_or(0.0),
+        _ => last_t,
+    };
+    Ok(summary)
+}
