@@ -14,8 +14,12 @@
 //!
 //! A sensor event in progress when `H_W` is confirmed ends and begins again as intolerable
 //! (same target, `detected_at` = the time of the escalation); it stays intolerable until it
-//! clears (the vehicle has shown the degradation once). A `motor.W.torque` event in progress
-//! when the low level isolates a sensor fault of W ends and the sensor event begins, so that
+//! clears (the vehicle has shown the degradation once). When the sensor event clears while
+//! `H_W` is still confirmed, `motor.W.torque` begins only if `H_W` is still confirmed
+//! `2 × debounce.heal_time` later: the high level's residual filters and debouncer take about
+//! that long to forget the sensor fault's torque disturbance, which is not a second fault (an
+//! `H_W` that begins within that time after the sensor event cleared waits likewise). A
+//! `motor.W.torque` event in progress when the low level isolates a sensor fault of W ends and the sensor event begins, so that
 //! the high level's view of a motor sensor fault is reported as that sensor fault. The other
 //! high-level events (vehicle sensors, `unknown`) pass unchanged.
 //!
@@ -109,6 +113,12 @@ pub struct Diagnoser {
     h_event: [Option<Event<HighLevelFault>>; 4],
     torque_reported: [Option<DiagnosedEvent>; 4],
     sensor_reported: [Option<DiagnosedEvent>; 4],
+    /// `H_W` outlived the sensor event of W that explained it: the torque event begins at
+    /// this time if `H_W` is still confirmed then.
+    torque_due: [Option<f64>; 4],
+    /// When the last sensor event of W cleared.
+    sensor_cleared: [Option<f64>; 4],
+    grace: f64,
     pending: EventChanges<DiagnosedFault, MAX_CHANGES>,
     lost: u32,
     out: DiagnoserOutput,
@@ -137,6 +147,7 @@ impl Diagnoser {
         low: LowLevelConfig,
         motor_dt: f64,
         ids: [MotorId; 4],
+        grace: f64,
     ) -> Result<Self, ConfigError> {
         let mk = |id| LowLevelDiagnoser::new(id, motor, low, motor_dt);
         let [a, b, c, d] = ids;
@@ -146,6 +157,9 @@ impl Diagnoser {
             h_event: [None; 4],
             torque_reported: [None; 4],
             sensor_reported: [None; 4],
+            torque_due: [None; 4],
+            sensor_cleared: [None; 4],
+            grace,
             pending: EventChanges::default(),
             lost: 0,
             out: DiagnoserOutput {
@@ -168,7 +182,8 @@ impl Diagnoser {
     ) -> Result<Self, ConfigError> {
         let high = HighLevelDiagnoser::new(vehicle, config.high, vehicle_dt)?;
         let ids = Wheel::ALL.map(MotorId::Wheel);
-        Self::build(Some(high), motor, config.low, motor_dt, ids)
+        let grace = 2.0 * config.high.debounce.heal_time;
+        Self::build(Some(high), motor, config.low, motor_dt, ids, grace)
     }
 
     /// A motor-bench diagnoser: the low level of the single motor [`MotorId::Bench`].
@@ -177,7 +192,7 @@ impl Diagnoser {
         config: DiagnoserConfig,
         motor_dt: f64,
     ) -> Result<Self, ConfigError> {
-        Self::build(None, motor, config.low, motor_dt, [MotorId::Bench; 4])
+        Self::build(None, motor, config.low, motor_dt, [MotorId::Bench; 4], 0.0)
     }
 
     /// Whether this is a bench diagnoser.
@@ -238,6 +253,9 @@ impl Diagnoser {
     ) {
         match ch {
             EventChange::Began(e) => {
+                if let Some(due) = self.torque_due.get_mut(w) {
+                    *due = None;
+                }
                 if let Some(te) = self.torque_reported.get_mut(w).and_then(Option::take) {
                     self.push(ended(te, e.detected_at));
                 }
@@ -252,9 +270,15 @@ impl Diagnoser {
                 if let Some(se) = self.sensor_reported.get_mut(w).and_then(Option::take) {
                     self.push(ended(se, cleared));
                 }
-                // H_W without a low-level fault: the cause is not isolated (Table 6).
-                if let Some(he) = h_w {
-                    self.begin_torque(w, he, cleared);
+                if let Some(c) = self.sensor_cleared.get_mut(w) {
+                    *c = Some(cleared);
+                }
+                // H_W without a low-level fault: the cause is not isolated (Table 6), once
+                // the high level has had its heal time to forget the sensor fault.
+                if h_w.is_some() {
+                    if let Some(due) = self.torque_due.get_mut(w) {
+                        *due = Some(cleared + self.grace);
+                    }
                 }
             }
         }
@@ -330,14 +354,47 @@ impl Diagnoser {
                         self.push(EventChange::Began(ne));
                     }
                     Some(_) => {}
-                    None => self.begin_torque(w, e, e.detected_at),
+                    None => {
+                        // Raised within the grace after a sensor event of W: the high level's
+                        // lagging view of that fault; wait whether it persists.
+                        let recent = self
+                            .sensor_cleared
+                            .get(w)
+                            .copied()
+                            .flatten()
+                            .map(|c| c + self.grace)
+                            .filter(|due| *due > e.detected_at);
+                        match recent {
+                            Some(due) => {
+                                if let Some(d) = self.torque_due.get_mut(w) {
+                                    *d = Some(due);
+                                }
+                            }
+                            None => self.begin_torque(w, e, e.detected_at),
+                        }
+                    }
                 }
             } else {
                 if let Some(slot) = self.h_event.get_mut(w) {
                     *slot = None;
                 }
+                if let Some(due) = self.torque_due.get_mut(w) {
+                    *due = None;
+                }
                 if let Some(te) = self.torque_reported.get_mut(w).and_then(Option::take) {
                     self.push(ended(te, e.cleared_at.unwrap_or(t)));
+                }
+            }
+        }
+        for w in 0..4 {
+            let due = self.torque_due.get(w).copied().flatten();
+            let he = self.h_event.get(w).copied().flatten();
+            if let (Some(due), Some(he)) = (due, he) {
+                if t >= due {
+                    if let Some(d) = self.torque_due.get_mut(w) {
+                        *d = None;
+                    }
+                    self.begin_torque(w, he, t);
                 }
             }
         }

@@ -212,3 +212,23 @@ fn bench_events_are_tolerable() {
     }
     assert_eq!(got, [(FaultTarget::CurrentB(MotorId::Bench), true)]);
 }
+
+#[test]
+fn high_level_lag_after_a_sensor_fault_is_not_a_second_fault() {
+    // The sensor event clears near 0.40 s; H_FL stays to 0.48 s, within the grace
+    // (2 × 0.3 s): no motor.fl.torque event.
+    let c = run(
+        Fault::OffsetA(100.0),
+        Some((0.2, 0.48)),
+        DiagnoserConfig::default(),
+    );
+    let b = began(&c);
+    assert!(
+        !b.iter().any(|e| e.0 == FaultTarget::MotorTorque(FL)),
+        "{b:?}"
+    );
+    assert_eq!(
+        b.last().map(|e| (e.0, e.1)),
+        Some((FaultTarget::CurrentA(FL), false))
+    );
+}

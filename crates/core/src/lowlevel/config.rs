@@ -15,6 +15,12 @@
 //! | `lowlevel.threshold.c_phi` | relative uncertainty of `φ_m` (plus angle offset, rad) | - | 0.04 |
 //! | `lowlevel.threshold.c_dt` | relative uncertainty of the dead-time voltage | - | 0.25 |
 //! | `lowlevel.threshold.v0` | voltage uncertainty not covered above | V | 0 |
+//! | `lowlevel.position.tc` | low-pass of the position residual `r_θ` | s | 0.004 |
+//! | `lowlevel.position.c_theta` | angle offset left after calibration | rad | 0.01 |
+//! | `lowlevel.position.c_l` | relative uncertainty of `L_q` (saturation) | - | 0.0 |
+//! | `lowlevel.position.current_offset` | current-sensor offset left after calibration | fraction of `i_max` | 0.003 |
+//! | `lowlevel.position.v0` | voltage uncertainty of `r_θ` not covered above | V | 0 |
+//! | `lowlevel.position.balance` | smaller / larger phase envelope of a rotating residual | - | 0.5 |
 //! | `lowlevel.gate.recovery_time` | residuals are judged again this long after a dropout | s | 0.002 |
 //! | `lowlevel.debounce.fail_time` | evidence needed to raise an event | s | 0.01 |
 //! | `lowlevel.debounce.heal_time` | absence of evidence needed to clear it | s | 0.05 |
@@ -22,7 +28,39 @@
 //!
 //! The adaptive threshold (same for r13 and r14, eqs. 45-46) bounds the residual that the
 //! model's voltage uncertainty can cause through the residual generator's admittance
-//! (see [`super::threshold`]).
+//! (see [`super::threshold`]); the position threshold bounds the d-axis share of the same
+//! uncertainty (see [`super::position`]).
+//!
+//! Why these values (the diagnoser gets the cold nominal motor; the plant runs hotter):
+//!
+//! - `c_r = 0.2`: twice the resistance rise of a winding 25 K above its nominal temperature
+//!   (copper +0.393 %/K, the presets' `r_plant_factor = 1.10`); a winding 50 K hot still passes.
+//! - `c_phi = 0.04`: the magnet 25 K hot loses 3 % of its flux (NdFeB −0.12 %/K,
+//!   `phi_m_plant_factor = 0.97`), plus 0.01 rad for the angle calibration (its back-EMF moves
+//!   by `φ_m ω_e δ`). This term dominates the phase threshold at speed.
+//! - `c_dt = 0.25`: dead time, switching delays and device drops vary by this much around
+//!   `t_d f_sw v_dc` over temperature and current in real inverters; the simulator's inverter
+//!   has exactly `t_d f_sw v_dc`, so in simulation this is margin.
+//! - `c0 = 0.01`: 1 % of `i_max` is about six standard deviations of the low-passed current
+//!   noise of the production sensor preset (0.1 % of a 1.5 `i_max` full scale per sample).
+//! - `position.c_theta = 0.01` rad: five times the resolver's 2 mrad calibration spread.
+//! - `position.current_offset = 0.003`: four times the phase sensors' 0.05 % (of a 1.5 `i_max`
+//!   full scale) offset after calibration; it matters inside the dead-time band.
+//! - `position.c_l = 0`: the simulator's inductances are exact (no saturation); a real
+//!   machine needs its `L_q(i_q)` table or `c_l` ≈ 0.05, which at speed costs sensitivity to
+//!   small angle offsets (`ω_e L_q i_q c_l` against `ω_e φ_m Δθ`: 0.1 rad stays detectable
+//!   while `c_l |i_q| L_q < 0.05 φ_m`, i.e. below 240 A on the AC6).
+//! - `position.tc = 4 ms`: the differentiated current noise `σ L_d / tc` stays near 30 mV on
+//!   the AC6, and a position fault is confirmed within 25 ms (the low-pass plus the 10 ms
+//!   debounce).
+//! - `position.balance = 0.5`: a position fault moves both phase envelopes by the same amount
+//!   (the simulator shows a ratio above 0.95); a phase sensor's fault leaves the other phase at
+//!   its fault-free level (ratio below 0.2 in every simulated case).
+//!
+//! Margins measured on the simulator (`tests/diagnosis/low.rs`, sensor noise, 12-bit
+//! quantisation, dead time, hot plant): fault-free level/threshold at most 0.26 (r13, r14) and
+//! 0.21 (`r_θ`) on the AC6 bench, 0.45 and 0.18 on the lab bench, 0.44 and 0.48 over the
+//! vehicle runs (standstill, throttle steps 0 → 0.8 → −0.5, cruise 30-130 km/h).
 
 use crate::highlevel::ConfigError;
 use crate::highlevel::DebounceTimes;
@@ -54,6 +92,18 @@ pub struct LowLevelConfig {
     pub c_dt: f64,
     /// `lowlevel.threshold.v0`, V.
     pub v0: f64,
+    /// `lowlevel.position.tc`, s.
+    pub position_tc: f64,
+    /// `lowlevel.position.c_theta`, rad.
+    pub position_c_theta: f64,
+    /// `lowlevel.position.c_l`, -.
+    pub position_c_l: f64,
+    /// `lowlevel.position.current_offset`, fraction of `i_max`.
+    pub position_current_offset: f64,
+    /// `lowlevel.position.v0`, V.
+    pub position_v0: f64,
+    /// `lowlevel.position.balance`, -.
+    pub balance: f64,
     /// `lowlevel.gate.recovery_time`, s.
     pub recovery_time: f64,
     /// Debouncing (`lowlevel.debounce.*`).
@@ -75,6 +125,12 @@ impl Default for LowLevelConfig {
             c_phi: 0.04,
             c_dt: 0.25,
             v0: 0.0,
+            position_tc: 0.004,
+            position_c_theta: 0.01,
+            position_c_l: 0.0,
+            position_current_offset: 0.003,
+            position_v0: 0.0,
+            balance: 0.5,
             recovery_time: 0.002,
             debounce: DebounceTimes {
                 fail_time: 0.01,
@@ -127,6 +183,18 @@ impl LowLevelConfig {
             "threshold.c_phi" => self.c_phi = nonneg(value)?,
             "threshold.c_dt" => self.c_dt = nonneg(value)?,
             "threshold.v0" => self.v0 = nonneg(value)?,
+            "position.tc" => self.position_tc = pos(value)?,
+            "position.c_theta" => self.position_c_theta = nonneg(value)?,
+            "position.c_l" => self.position_c_l = nonneg(value)?,
+            "position.current_offset" => self.position_current_offset = nonneg(value)?,
+            "position.v0" => self.position_v0 = nonneg(value)?,
+            "position.balance" => {
+                self.balance = if (0.0..=1.0).contains(&value) {
+                    value
+                } else {
+                    return Err(ConfigError::invalid(name, "must be within 0..1"));
+                }
+            }
             "gate.recovery_time" => self.recovery_time = nonneg(value)?,
             "debounce.fail_time" => self.debounce.fail_time = nonneg(value)?,
             "debounce.heal_time" => self.debounce.heal_time = nonneg(value)?,

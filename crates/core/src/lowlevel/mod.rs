@@ -1,5 +1,6 @@
 //! The low-level diagnosis of the seed paper (section 3) for one motor: parity residuals r13,
-//! r14 ([`residual`], eqs. 33-41), their adaptive threshold ([`threshold`]), the flags of
+//! r14 ([`residual`], eqs. 33-41), their adaptive threshold ([`threshold`]), the position
+//! residual `r_θ` ([`position`], the d row of eq. 40 with its own threshold), the flags of
 //! eqs. (45)-(46), isolation by Table 3 and debounced events, one [`LowLevelDiagnoser::step`]
 //! per motor-control sample, no allocation.
 //!
@@ -7,17 +8,39 @@
 //! from the flag pattern `(L1, L2)`: `(1, 0)` phase-a sensor, `(0, 1)` phase-b sensor, `(1, 1)`
 //! position sensor. The flag compares the residual's envelope (peak of `|r|` with the decay
 //! `lowlevel.envelope.tc`) with the threshold, because an angle or gain fault gives a residual
-//! at the electrical frequency whose zero crossings must not heal the debouncer. A confirmed
-//! fault whose pattern contains the current one keeps the decision (a position fault whose
-//! r14 envelope dips is not re-isolated as a phase-a fault).
+//! at the electrical frequency whose zero crossings must not heal the debouncer.
+//!
+//! Why a third flag: r13, r14 see a 0.1 rad position offset (a constant d-q bias, a rotating
+//! vector in the phases) with the same gain as the model errors they must tolerate (the hot
+//! magnet's 3 % flux error is as large at speed as `φ_m ω_e · 0.1`; on the lab motor the hot
+//! winding's `ΔR i` is larger), so `(1, 1)` is not reached. The d component of the same
+//! parity vector (eq. 40 before eq. 41's transform) is blind to the flux error and sees the
+//! resistance and dead-time errors only by the d share of the current, so the offset stands out
+//! there (see [`position`]). The decision, Table 3 extended by `f(L_θ)` ([`LT`]):
+//!
+//! | flags | phase envelopes | isolated |
+//! | --- | --- | --- |
+//! | `L_θ` (any `L1`, `L2`) | balanced | position (Table 3's θ column: both residuals moved alike) |
+//! | `L1` only / `L2` only (any unbalanced `L_θ`) | - | phase-a / phase-b current sensor |
+//! | `L1` and `L2` | - | position (Table 3) |
+//! | `L_θ` only | unbalanced | the sensor of the phase with the larger envelope |
+//!
+//! "Balanced": the smaller envelope is at least `lowlevel.position.balance` (0.5) of the
+//! larger; a constant d-q bias moves both phases by the same amplitude, a single sensor's
+//! offset or gain fault one phase only. A position event names r13 and r14 (its column of
+//! Table 3). A confirmed fault keeps the decision while the flags stay inside its
+//! [`HOLD_PATTERNS`] (a position fault whose r14 envelope dips is not re-isolated as a
+//! phase-a fault).
 //!
 //! Missing channels (NaN) are held (the angle is extrapolated with the held speed); steps with
 //! a missing channel, and `lowlevel.gate.recovery_time` after one, are not evaluable: the
 //! debounce counters hold, so a dropout neither raises nor heals.
 
 pub mod config;
+pub mod position;
 pub mod residual;
 pub mod threshold;
+mod trig;
 
 pub use config::LowLevelConfig;
 
@@ -30,6 +53,7 @@ use crate::math::angle::wrap_2pi;
 use crate::math::park::Dq;
 use crate::motor::MotorModel;
 use crate::sample::MotorSample;
+use position::{PositionResidual, PositionThreshold};
 use residual::ResidualGenerator;
 use threshold::Threshold;
 
@@ -41,8 +65,16 @@ pub const L1: u8 = 1;
 /// Flag bit of `f(L2)` (r14 over threshold, eq. 46).
 pub const L2: u8 = 2;
 
+/// Flag bit of `f(L_θ)`: the position residual `|r_θ|` over its threshold ([`position`]).
+pub const LT: u8 = 4;
+
 /// The flag pattern each slot stands for (Table 3), slot order current_a, current_b, position.
 pub const PATTERNS: [u8; SLOTS] = [L1, L2, L1 | L2];
+
+/// The flags under which a confirmed slot keeps its decision (Table 3 plus `L_θ`, which a
+/// phase-sensor fault may raise too): a confirmed position fault keeps any non-empty
+/// pattern, a confirmed phase fault its own flag with or without `L_θ`.
+pub const HOLD_PATTERNS: [u8; SLOTS] = [L1 | LT, L2 | LT, L1 | L2 | LT];
 
 /// Bit of `r13` of motor index `i` (0..4) in the diagnoser's residual masks: bits 0-11 are
 /// r1-r12, then r13, r14 of each motor in wheel order.
@@ -66,7 +98,14 @@ pub struct LowLevelOutput {
     pub level: [f64; 2],
     /// `[th_ia, th_ib]` of eqs. (45)-(46), A.
     pub threshold: [f64; 2],
-    /// Flags `f(L1)` ([`L1`]), `f(L2)` ([`L2`]) of this step (0 when not evaluable).
+    /// Position residual `r_θ` (d row of eq. 40, low-passed), V.
+    pub r_theta: f64,
+    /// Its threshold, V.
+    pub threshold_theta: f64,
+    /// The phase envelopes are balanced (smaller ≥ `lowlevel.position.balance` × larger).
+    pub balanced: bool,
+    /// Flags `f(L1)` ([`L1`]), `f(L2)` ([`L2`]), `f(L_θ)` ([`LT`]) of this step (0 when not
+    /// evaluable).
     pub flags: u8,
     /// Every channel of this sample was finite.
     pub valid: bool,
@@ -92,6 +131,9 @@ pub struct LowLevelDiagnoser {
     h: f64,
     generator: ResidualGenerator,
     threshold: Threshold,
+    position: PositionResidual,
+    position_threshold: PositionThreshold,
+    balance: f64,
     env_decay: f64,
     held: Held,
     recovery_steps: u32,
@@ -137,6 +179,9 @@ impl LowLevelDiagnoser {
             h: dt,
             generator,
             threshold: Threshold::new(&model, &config, r_c, dt),
+            position: PositionResidual::new(&model, dt, config.position_tc),
+            position_threshold: PositionThreshold::new(&model, &config, dt),
+            balance: config.balance,
             env_decay: libm::exp(-dt / config.envelope_tc),
             held: Held::default(),
             recovery_steps: if steps.is_finite() {
@@ -162,6 +207,9 @@ impl LowLevelDiagnoser {
                 r: [0.0; 2],
                 level: [0.0; 2],
                 threshold: [0.0; 2],
+                r_theta: 0.0,
+                threshold_theta: 0.0,
+                balanced: false,
                 flags: 0,
                 valid: false,
                 evaluable: false,
@@ -223,6 +271,7 @@ impl LowLevelDiagnoser {
             // First valid sample after a dropout: the model ran on held voltages; restart it.
             self.dropped = false;
             self.generator.reset();
+            self.position.reset();
             self.out.level = [0.0; 2];
         }
         let currents = (current_ok && s.theta.is_finite()).then_some((s.ia, s.ib));
@@ -238,10 +287,21 @@ impl LowLevelDiagnoser {
             let decayed = *lvl * d;
             *lvl = if a > decayed { a } else { decayed };
         }
-        let th = self
-            .threshold
-            .update(g.x.d, g.x.q, self.np * h.omega_r, g.learned);
+        let omega_e = self.np * h.omega_r;
+        let th = self.threshold.update(g.x.d, g.x.q, omega_e, g.learned);
         out.threshold = [th, th];
+        let r_theta = self
+            .position
+            .step(if valid { g.y } else { None }, g.u_d_measured, omega_e);
+        let th_theta = self
+            .position_threshold
+            .update(g.x.d, g.x.q, omega_e, g.learned);
+        out.r_theta = r_theta;
+        out.threshold_theta = th_theta;
+        let [l13, l14] = out.level;
+        let (lo, hi) = if l13 < l14 { (l13, l14) } else { (l14, l13) };
+        let balanced = lo >= self.balance * hi;
+        out.balanced = balanced;
 
         if !valid {
             self.recovery = self.recovery_steps;
@@ -255,19 +315,34 @@ impl LowLevelDiagnoser {
         out.evaluable = evaluable;
         let mut flags = 0u8;
         if evaluable {
-            if out.level[0] > th {
+            if l13 > th {
                 flags |= L1;
             }
-            if out.level[1] > th {
+            if l14 > th {
                 flags |= L2;
+            }
+            if libm::fabs(r_theta) > th_theta {
+                flags |= LT;
             }
         }
         out.flags = flags;
 
-        // Table 3 with hysteresis on a confirmed superset pattern.
-        let mut chosen = PATTERNS.iter().position(|p| *p == flags);
+        // Table 3, extended by the position residual: a d-q bias that no model uncertainty
+        // explains and that moves both phases alike is a position fault; otherwise the
+        // phase flags decide as in Table 3. A confirmed slot keeps its decision while the
+        // flags stay within its hold pattern.
+        let position_by_theta = flags & LT != 0 && balanced;
+        let mut chosen = if position_by_theta {
+            Some(2)
+        } else if flags == LT {
+            // Unexplained voltage, one phase ahead: that phase's sensor (below its own
+            // threshold, e.g. a gain fault at a small current).
+            Some(usize::from(l14 > l13))
+        } else {
+            PATTERNS.iter().position(|p| *p == flags & (L1 | L2))
+        };
         if flags != 0 {
-            for (slot, p) in PATTERNS.iter().enumerate() {
+            for (slot, p) in HOLD_PATTERNS.iter().enumerate() {
                 if self.failed & (1 << slot) != 0 && flags & !p == 0 {
                     chosen = Some(slot);
                 }
@@ -275,10 +350,10 @@ impl LowLevelDiagnoser {
         }
         let idx = self.motor.index();
         let mut residuals = 0u32;
-        if flags & L1 != 0 {
+        if flags & L1 != 0 || (flags & LT != 0 && chosen != Some(1)) {
             residuals |= r13_bit(idx);
         }
-        if flags & L2 != 0 {
+        if flags & L2 != 0 || (flags & LT != 0 && chosen != Some(0)) {
             residuals |= r14_bit(idx);
         }
         let ctx = EventContext {

@@ -70,6 +70,14 @@ pub struct ResidualStep {
     pub dr: f64,
     /// Fraction of the resistance uncertainty learned so far, 0..1.
     pub learned: f64,
+    /// The measured current in the measured frame, A (`None` if not valid).
+    pub y: Option<Dq>,
+    /// The model input applied from this step to the next (command, learned resistance,
+    /// dead-time error), rotor frame, V.
+    pub u: Dq,
+    /// `u.d` with the learned resistance and the dead-time error evaluated on the measured
+    /// current instead of the model current (for the position residual), V.
+    pub u_d_measured: f64,
 }
 
 /// sin, cos of `θ + δ` from those of `θ`, small `|δ|` (≤ 0.2 rad: error < 3·10⁻⁶ rad·δ).
@@ -148,8 +156,9 @@ impl ResidualGenerator {
         omega_r: f64,
         v: Dq,
     ) -> ResidualStep {
-        let sc = SinCos::of(theta);
+        let sc = super::trig::sincos(theta);
         let mut x = self.x;
+        let mut y_meas = None;
         if let Some((ia, ib)) = current {
             let y = ab_to_dq(ia, ib, sc);
             if !self.primed {
@@ -167,32 +176,46 @@ impl ResidualGenerator {
             // Resistance learning: the part of ν along the model current is what a resistance
             // error leaves (ΔR i ∥ i); normalised so that at standstill ΔR̂ converges with
             // `resistance_tc`. An offset or gain fault rotates in d-q and averages out of it.
-            let x2 = x.d * x.d + x.q * x.q;
-            let nrm = 1.0 / (x2 + self.i0_sq);
-            let w = x2 * nrm;
-            let dot = nu.d * x.d + nu.q * x.q;
-            self.dr = (self.dr - self.kr * dot * nrm).clamp(-self.r_lim, self.r_lim);
-            self.learned += (1.0 - self.learned) * w * self.learn_rate;
+            if self.kr > 0.0 {
+                let x2 = x.d * x.d + x.q * x.q;
+                let nrm = 1.0 / (x2 + self.i0_sq);
+                let w = x2 * nrm;
+                let dot = nu.d * x.d + nu.q * x.q;
+                self.dr = (self.dr - self.kr * dot * nrm).clamp(-self.r_lim, self.r_lim);
+                self.learned += (1.0 - self.learned) * w * self.learn_rate;
+            }
             x.d += self.k * nu.d;
             x.q += self.k * nu.q;
+            y_meas = Some(y);
         }
         let omega_e = self.np * omega_r;
         let mut u = Dq {
             d: v.d - self.dr * x.d,
             q: v.q - self.dr * x.q,
         };
+        let mut u_d_measured = v.d - self.dr * y_meas.map_or(x.d, |y| y.d);
         if self.primed && self.dead.enabled() {
             let (ia, ib) = dq_to_ab(x, sc);
             let e: AlphaBeta = self.dead.error(ia, ib);
-            let e = park(e, rotate(sc, omega_e * self.half_h));
+            let sc_mid = rotate(sc, omega_e * self.half_h);
+            let e = park(e, sc_mid);
             u.d += e.d;
             u.q += e.q;
+            if let Some((ia, ib)) = current {
+                let em = self.dead.error(ia, ib);
+                u_d_measured += sc_mid.sin * em.alpha - sc_mid.cos * em.beta;
+            } else {
+                u_d_measured += e.d;
+            }
         }
         let out = ResidualStep {
             r: self.r,
             x,
             dr: self.dr,
             learned: self.learned,
+            y: y_meas,
+            u,
+            u_d_measured,
         };
         if self.primed {
             self.x = self.model.predict(x, u, omega_e);

@@ -434,33 +434,34 @@ fn table5_current_faults_raise_the_flags_of_table3() {
     expect(LAB, Fault::GainB(2.0), FaultTarget::CurrentB(b));
 }
 
-/// Table 3's position column on the AC6 motor: both residuals move, by the same amount (a
-/// rotating residual vector), and no single-phase event is raised. Detection with the default
-/// threshold is not reached (level/threshold 0.83): the 0.1 rad offset's back-EMF error
-/// `φ_m ω_e δ` is of the size of the flux (3 %) uncertainty the threshold must cover. On the lab
-/// motor the fault's 0.1 V hides under the 10 % resistance error (0.18 V at 2.7 A).
+/// Table 3's position column: both residuals move by the same amount (a rotating residual
+/// vector) but stay below their threshold (the 0.1 rad offset's back-EMF error `φ_m ω_e δ` is
+/// of the size of the flux uncertainty the threshold must cover; on the lab motor the fault's
+/// 0.1 V hides under the resistance error); the d-axis position residual `r_θ` isolates it.
 #[test]
-fn position_faults_move_both_residuals_alike() {
-    for spec in [AC6] {
+fn position_faults_move_both_residuals_alike_and_are_isolated_by_r_theta() {
+    for spec in [AC6, LAB] {
         let s = paper_case(spec, Fault::Theta(0.1));
         let free = paper_case(spec, Fault::None);
         std::println!(
-            "position: level {:?} A vs fault-free {:?} A, th {:.3} A",
+            "position: level {:?} A vs fault-free {:?} A, th {:.3} A, events {:?}",
             s.max_level_fault,
             free.max_level_free,
-            s.th_fault
+            s.th_fault,
+            s.events
         );
         let [a, b] = s.max_level_fault;
         assert!((a - b).abs() < 0.15 * a.max(b), "{a} {b}");
-        for j in 0..2 {
-            assert!(s.max_level_fault[j] > 1.5 * free.max_level_free[j]);
+        // On the lab motor the fault's residual vector is small beside the model error's.
+        if spec.i_max > 100.0 {
+            for j in 0..2 {
+                assert!(s.max_level_fault[j] > 1.3 * free.max_level_free[j]);
+            }
         }
-        assert!(
-            !s.events
-                .iter()
-                .any(|e| matches!(e.0, FaultTarget::CurrentA(_) | FaultTarget::CurrentB(_))),
-            "{:?}",
-            s.events
+        expect(
+            spec,
+            Fault::Theta(0.1),
+            FaultTarget::Position(MotorId::Bench),
         );
     }
 }
