@@ -22,6 +22,20 @@
 //! - `T3` (s): low-pass time constant that smooths the threshold and holds it after a transient
 //!   ("selected according to the dominant time constant of the process").
 //!
+//! Two further terms, for what else drives the model error of the slip-based residuals
+//! (r1-r4, r9-r12), are added by [`ThresholdConstants::threshold_with`]:
+//!
+//! ```text
+//! + cv_j / max(v_x, v_gate) + cl_j · LP_T3{ | HP_T2{ v_x² δ / l } | }
+//! ```
+//!
+//! - `cv` (residual unit · m/s): a speed error `e_v` (noise, quantisation, the yaw-rate term of
+//!   eq. 6) is a slip error `e_v / v_x`, which the slip stiffness turns into a force error, so
+//!   this part of the residual's deviation grows as `1 / v_x`;
+//! - `cl` (residual unit per m/s²): steering transients (roll and load-transfer dynamics, tire
+//!   relaxation and combined slip, none of them in eqs. 4 and 8) scale with the rate of change
+//!   of the kinematic lateral acceleration.
+//!
 //! In fixed mode the threshold is the constant `fixed_j` instead.
 
 use crate::math::filter::{HighPass, LowPass, all_finite, pole};
@@ -37,6 +51,10 @@ pub struct ThresholdConstants {
     pub c2: f64,
     /// Threshold of the fixed mode, residual unit.
     pub fixed: f64,
+    /// Speed term cv, residual unit · m/s (divided by the speed).
+    pub cv: f64,
+    /// Gain cl on the lateral excitation's dynamic part, residual unit per m/s².
+    pub cl: f64,
 }
 
 /// The two filtered magnitudes of one exciting input.
@@ -186,6 +204,17 @@ impl ThresholdConstants {
             self.c0 + self.c1 * e.level + self.c2 * e.dynamic
         }
     }
+
+    /// The threshold with the speed and lateral terms of the module formula: `inv_speed` is
+    /// `1 / max(v_x, v_gate)` (1/(m/s)), `lateral` the excitation of `v_x² δ / l`.
+    #[inline]
+    pub fn threshold_with(&self, e: Excitation, lateral: Excitation, inv_speed: f64) -> f64 {
+        self.c0
+            + self.c1 * e.level
+            + self.c2 * e.dynamic
+            + self.cv * inv_speed
+            + self.cl * lateral.dynamic
+    }
 }
 
 #[cfg(test)]
@@ -198,6 +227,8 @@ mod tests {
         c1: 0.1,
         c2: 0.5,
         fixed: 7.0,
+        cv: 0.0,
+        cl: 0.0,
     };
 
     #[test]

@@ -153,6 +153,9 @@ pub fn vehicle_model(v: &VehicleParams, m: &MotorParams) -> VehicleModelParams {
         k_r: 1.0 - v.roll_stiffness_front_share,
         g: GRAVITY,
         f_roll: v.rolling_resistance,
+        f_roll_speed: v.rolling_resistance_speed,
+        aero_drag: 0.5 * v.air_density * v.drag_coefficient * v.frontal_area,
+        compliance_steer_f: v.compliance_steer_front,
     }
 }
 

@@ -30,6 +30,26 @@ pub enum Command {
         /// Also write the measurement logs of spec/channels.md into OUT/record/.
         #[arg(long)]
         record: bool,
+        /// Format of the recorded logs.
+        #[arg(long, value_enum, default_value = "csv", requires = "record")]
+        format: crate::log::Format,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Diagnose a recording folder (spec/channels.md: vehicle and motor logs in CSV, Parquet or
+    /// MDF4, and meta.toml): diagnosis.json, residual traces and plots, as `simulate` writes them.
+    Diagnose {
+        /// The recording folder (e.g. OUT/record of `simulate --record`).
+        recording: PathBuf,
+        /// Output folder (replaced if it exists); default out/NAME-diagnosis.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Channel map for logs whose names differ: OURS=THEIRS or OURS=THEIRS*SCALE (unit
+        /// factor to SI), e.g. `--map yaw_rate=YawRate_deg*0.0174533`. Repeatable; overrides
+        /// meta.toml's [channels].
+        #[arg(long = "map", value_name = "OURS=THEIRS[*SCALE]")]
+        map: Vec<String>,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
@@ -48,8 +68,10 @@ pub fn run(cli: Cli) -> Result<()> {
             scenario,
             out,
             record,
+            format,
             no_plots,
         } => {
+            let record = record.then_some(format);
             let cfg =
                 crate::simulate::SimulateConfig::new(&scenario, out.as_deref(), record, !no_plots)?;
             let report = crate::simulate::execute(&cfg)?;
@@ -69,20 +91,32 @@ pub fn run(cli: Cli) -> Result<()> {
                     report.seconds,
                     r.duration / report.seconds.max(1e-9)
                 );
-                for e in &report.diagnosis.events {
-                    println!(
-                        "  {:8.3} s  {}{}{}",
-                        e.detected_at,
-                        e.fault,
-                        if e.tolerable { " (tolerable)" } else { "" },
-                        e.cleared_at
-                            .map(|c| format!(", cleared at {c:.3} s"))
-                            .unwrap_or_default()
-                    );
-                }
-                if report.diagnosis.events.is_empty() {
-                    println!("  no fault diagnosed");
-                }
+                print_events(&report.diagnosis);
+                println!("wrote {}", report.out.display());
+            }
+            Ok(())
+        }
+        Command::Diagnose {
+            recording,
+            out,
+            map,
+            no_plots,
+        } => {
+            let cfg =
+                crate::diagnose::DiagnoseConfig::new(&recording, out.as_deref(), &map, !no_plots)?;
+            let report = crate::diagnose::execute(&cfg)?;
+            if !cli.quiet {
+                let r = &report.replay;
+                println!(
+                    "{}: {:.3} s of recording ({} vehicle + {} motor samples, {} flagged) in {:.3} s wall",
+                    report.diagnosis.scenario,
+                    r.duration,
+                    r.vehicle_samples,
+                    r.motor_samples,
+                    r.flagged,
+                    report.seconds
+                );
+                print_events(&report.diagnosis);
                 println!("wrote {}", report.out.display());
             }
             Ok(())
@@ -91,5 +125,23 @@ pub fn run(cli: Cli) -> Result<()> {
             print!("{}", crate::presets_cmd::listing(name.as_deref())?);
             Ok(())
         }
+    }
+}
+
+/// Prints a diagnosis's events, one a line.
+fn print_events(d: &crate::diagnosis::DiagnosisFile) {
+    for e in &d.events {
+        println!(
+            "  {:8.3} s  {}{}{}",
+            e.detected_at,
+            e.fault,
+            if e.tolerable { " (tolerable)" } else { "" },
+            e.cleared_at
+                .map(|c| format!(", cleared at {c:.3} s"))
+                .unwrap_or_default()
+        );
+    }
+    if d.events.is_empty() {
+        println!("  no fault diagnosed");
     }
 }

@@ -109,18 +109,26 @@ pub struct Collector {
 impl Collector {
     /// Opens the trace in `dir/trace/` and, if `record`, the logs in `dir/record/` (no files at
     /// all if `dir` is `None`: the decimated in-memory copies are still kept); runs the
-    /// diagnosis made by `diagnosis` (given the trace specification).
+    /// diagnosis made by `diagnosis` (given the trace specification). With `plant_trace =
+    /// false` the plant and measurement traces (`trace/vehicle.csv`, `trace/motor_W.csv`) are
+    /// not written (a replay has no plant, and its measurements are the recording itself).
     pub fn new(
         scenario: &Scenario,
         dir: Option<&Path>,
         record: Option<Format>,
         diagnosis: Option<MakeDiagnosis<'_>>,
+        plant_trace: bool,
     ) -> Result<Self> {
         let trace_dir = dir.map(|d| d.join("trace"));
         if let Some(t) = &trace_dir {
             std::fs::create_dir_all(t)?;
         }
-        let trace_file = |name: &str| trace_dir.as_ref().map(|t| t.join(name));
+        let trace_file = |name: &str| {
+            trace_dir
+                .as_ref()
+                .filter(|_| plant_trace)
+                .map(|t| t.join(name))
+        };
         let rates = scenario.rates;
         let vehicle_rows = (scenario.duration * rates.vehicle).ceil() as u64 + 1;
         let motor_rows = (scenario.duration * rates.motor_control).ceil() as u64 + 1;

@@ -194,7 +194,7 @@ pub fn execute(cfg: &DiagnoseConfig) -> Result<DiagnoseReport> {
             DiagnosisRun::bench(motor_model, config, 1.0 / rates.motor_control, trace)
         }
     };
-    let mut collector = Collector::new(&scenario, Some(&dir), None, Some(&make))?;
+    let mut collector = Collector::new(&scenario, Some(&dir), None, Some(&make), false)?;
     let started = Instant::now();
     let summary = {
         let mut feed = Feed {

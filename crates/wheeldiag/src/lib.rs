@@ -8,17 +8,22 @@
 //! - [`presets_cmd`]: `wheeldiag presets`;
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md);
 //! - [`plot`]: figures on plotters with an embedded font;
-//! - [`output`], [`table`], [`csvlog`]: atomic output folders, trace tables, CSV writing.
+//! - [`diagnose`]: `wheeldiag diagnose`, replaying a recording ([`replay`]: logs merged by time
+//!   into live sample order) through the same [`diagnose_run`] session as `simulate`;
+//! - [`log`]: measurement logs as streams of named rows (CSV; Parquet and MDF4 plug in);
+//! - [`output`], [`table`]: atomic output folders, trace tables.
 
 pub mod cli;
 pub mod collect;
-pub mod csvlog;
+pub mod diagnose;
 pub mod diagnose_run;
 pub mod diagnosis;
 pub mod figures;
+pub mod log;
 pub mod output;
 pub mod plot;
 pub mod presets_cmd;
 pub mod record;
+pub mod replay;
 pub mod simulate;
 pub mod table;

@@ -123,6 +123,9 @@ impl Recording {
     }
 }
 
+/// Our channels of one row (at most the 15 of the vehicle log), index 0 = `t`.
+type Row = [f64; 16];
+
 /// One log mapped onto our channels, checked row by row.
 struct MappedLog {
     src: Box<dyn RowSource>,
@@ -134,7 +137,7 @@ struct MappedLog {
     dt: Option<f64>,
     /// Missing samples still to emit before `pending`.
     gap_left: u64,
-    pending: Option<Vec<f64>>,
+    pending: Option<Row>,
     /// Flagged samples: rows with a missing (NaN) value, and inserted gap samples.
     pub flagged: u64,
 }
@@ -186,13 +189,13 @@ impl MappedLog {
     }
 
     /// The next row in our channel order (index 0 is `t`); `None` at the end.
-    fn next(&mut self) -> Result<Option<Vec<f64>>> {
+    fn next(&mut self) -> Result<Option<Row>> {
         if self.gap_left > 0 {
             self.gap_left -= 1;
             self.flagged += 1;
             let t = self.last_t + self.dt.unwrap_or(0.0);
             self.last_t = t;
-            let mut out = vec![f64::NAN; self.map.len()];
+            let mut out = [f64::NAN; 16];
             out[0] = t;
             return Ok(Some(out));
         }
@@ -204,35 +207,45 @@ impl MappedLog {
             return Ok(None);
         }
         self.row += 1;
-        let out: Vec<f64> = self
-            .map
-            .iter()
-            .map(|&(i, scale, offset)| self.raw.get(i).map_or(f64::NAN, |v| v * scale + offset))
-            .collect();
+        let mut out = [f64::NAN; 16];
+        let mut missing = false;
+        for (slot, &(i, scale, offset)) in out.iter_mut().zip(&self.map) {
+            *slot = self.raw.get(i).map_or(f64::NAN, |v| v * scale + offset);
+            missing |= slot.is_nan();
+        }
         let t = out[0];
-        let path = self.src.path().display().to_string();
         if !t.is_finite() {
-            bail!("{path}: row {}: time `t` is missing", self.row);
+            bail!(
+                "{}: row {}: time `t` is missing",
+                self.src.path().display(),
+                self.row
+            );
         }
         if t <= self.last_t {
             bail!(
-                "{path}: row {}: time goes back or repeats, from {} s to {t} s",
+                "{}: row {}: time goes back or repeats, from {} s to {t} s",
+                self.src.path().display(),
                 self.row,
                 self.last_t
             );
         }
-        if out.iter().any(|v| v.is_nan()) {
+        if missing {
             self.flagged += 1;
         }
         match self.dt {
             None if self.last_t.is_finite() => self.dt = Some(t - self.last_t),
             Some(dt) if self.last_t.is_finite() && t - self.last_t > GAP_PERIODS * dt => {
-                let missing = ((t - self.last_t) / dt).round() as u64 - 1;
-                if missing > MAX_GAP_SAMPLES {
-                    bail!("{path}: row {}: a gap of {} s", self.row, t - self.last_t);
+                let gap = ((t - self.last_t) / dt).round() as u64 - 1;
+                if gap > MAX_GAP_SAMPLES {
+                    bail!(
+                        "{}: row {}: a gap of {} s",
+                        self.src.path().display(),
+                        self.row,
+                        t - self.last_t
+                    );
                 }
-                if missing > 0 {
-                    self.gap_left = missing;
+                if gap > 0 {
+                    self.gap_left = gap;
                     self.pending = Some(out);
                     return self.next();
                 }
@@ -316,7 +329,7 @@ pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySumma
         Some(v) => v.next()?,
         None => None,
     };
-    let mut m_heads: Vec<Option<Vec<f64>>> = Vec::with_capacity(motors.len());
+    let mut m_heads: Vec<Option<Row>> = Vec::with_capacity(motors.len());
     for (_, m) in motors.iter_mut() {
         m_heads.push(m.next()?);
     }

@@ -183,7 +183,7 @@ pub struct MemoryRun {
 /// Simulates and diagnoses `cfg`'s scenario without writing any file (tests, campaigns).
 pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
     let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
-    let mut collector = Collector::new(&cfg.scenario, None, None, Some(&make))?;
+    let mut collector = Collector::new(&cfg.scenario, None, None, Some(&make), false)?;
     let run = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
     let events = match &mut collector.diagnosis {
@@ -202,7 +202,7 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     let out = OutputDir::create(&cfg.out)?;
     let dir = out.path().to_path_buf();
     let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
-    let mut collector = Collector::new(&cfg.scenario, Some(&dir), cfg.record, Some(&make))?;
+    let mut collector = Collector::new(&cfg.scenario, Some(&dir), cfg.record, Some(&make), true)?;
     let started = Instant::now();
     let summary = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;

@@ -2,38 +2,53 @@
 //! adaptive thresholds, debouncing. [`HighLevelConfig::set`] overrides them by the names below,
 //! which a scenario's `[diagnosis]` table uses.
 //!
-//! | name | meaning | unit | default |
-//! | --- | --- | --- | --- |
-//! | `filter.tc` | filtered derivative and equal model low-pass of r1-r4, r6, r9-r12 | s | 0.02 |
-//! | `filter.lateral_tc` | low-pass of r5, r7 | s | 0.05 |
-//! | `filter.gps_tc` | low-pass of r8 | s | 0.2 |
-//! | `filter.spike_median` | median-of-three spike filter on every channel | switch | 1 |
-//! | `gps.stale_time` | unchanged GPS value releases the held `v_x` of r8 after | s | 0.25 |
-//! | `gate.speed` | speed gate of the slip / bicycle residuals, slip divisor floor | m/s | 1.5 |
-//! | `gate.recovery_time` | a channel is usable after this long without dropout | s | 0.1 |
-//! | `kx.tc` | memory of the online `k_x` (eq. 13) | s | 0.05 |
-//! | `kx.min_excitation` | `k_x` is updated while the eq. 13 divisor exceeds this × m g | 1 | 0.02 |
-//! | `kx.min`, `kx.max` | clamp of `k_x` | 1 | 0.2, 1.5 |
-//! | `threshold.fixed_mode` | 1: fixed thresholds, 0: adaptive (section 2.7) | switch | 0 |
-//! | `threshold.t_hp` | T2 of the adaptive threshold (high-pass) | s | 0.1 |
-//! | `threshold.t_lp` | T3 of the adaptive threshold (smoothing) | s | 0.3 |
-//! | `threshold.rN.c0` | constant part of r_N's threshold | r_N unit | see below |
-//! | `threshold.rN.c1` | static gain on the exciting input | r_N unit / input unit | |
-//! | `threshold.rN.c2` | dynamic gain T1/T2 | r_N unit / input unit | |
-//! | `threshold.rN.fixed` | r_N's threshold in fixed mode | r_N unit | |
-//! | `debounce.fail_time` | evidence needed to raise an event | s | 0.08 |
-//! | `debounce.heal_time` | absence of evidence needed to clear it | s | 0.3 |
-//! | `debounce.jump_up`, `debounce.jump_down` | AUTOSAR jump to 0 (switches) | switch | 1, 1 |
+//! | name | meaning | unit | default | why (measured on the simulator, production sensors) |
+//! | --- | --- | --- | --- | --- |
+//! | `filter.tc` | input low-pass of r1-r4, r9-r12 and `k_x` (ω, T, v_x, ψ̇, a_x, a_y, δ, v_y,est; slips from filtered speeds, `ω̇` as its difference) | s | 0.2 | slip noise at 20 km/h (0.02 rad/s wheel, 0.01 m/s `v_x` LSB) is ~1e-3 per sample against a 1-3e-3 driving slip; 0.2 s brings the residual noise to ~2 rad/s² rms, a third of the paper fault at throttle 0.2 (11.6 rad/s²); detection 0.2-0.5 s |
+//! | `filter.accel_tc` | filtered derivative of `v_x` and equal low-pass in r6 | s | 0.1 | `v_x` quantisation (0.01 m/s) through `s/(Ts+1)`: ~0.06 m/s² rms, max 0.25 of r6's threshold |
+//! | `filter.lateral_tc` | low-pass of r5, r7 | s | 0.05 | max 0.15 (r5), 0.4 (r7) of threshold over the suite |
+//! | `filter.gps_tc` | low-pass of r8 | s | 0.2 | max 0.45 of threshold |
+//! | `filter.spike_median` | median-of-three spike filter on every channel | switch | 1 | |
+//! | `gps.stale_time` | unchanged GPS value releases the held `v_x` of r8 after | s | 0.25 | 2.5 fix periods |
+//! | `gate.speed` | speed gate of the bicycle residuals r5-r7 | m/s | 1.5 | eq. 20 is singular at rest |
+//! | `gate.slip_speed` | speed gate of r1-r4, r9-r12, `k_x`; slip divisor floor | m/s | 3.0 | below ~10 km/h a 0.1 % slip is below one LSB of `v_x` per m/s; the standstill start showed errors of 5× threshold at 1.5 m/s |
+//! | `gate.recovery_time` | a channel is usable after this long without dropout (also the start-up) | s | 1.0 | 5 × `filter.tc`: the start transient of the filters (a run starting out of equilibrium) decays to e^-5 |
+//! | `yaw.offset_tc`, `yaw.offset_max` | gyro offset compensation of the slips (`residual::yaw_offset`) | s, rad/s | 1.0, 0.01 | the 0.002 rad/s offset (1σ) gives ±7 rad/s² on r9-r12 at 20 km/h; 0.01 = 5σ, the paper's 0.05 rad/s fault is never learnt |
+//! | `yaw.straight`, `yaw.straight_steer`, `yaw.straight_holdoff` | learning only straight ahead: `|ψ̇_est|`, `|δ|`, time since the last steering | rad/s, rad, s | 0.02, 0.001, 1.0 | steering transients (1.5 Hz roll, yaw) must not be learnt as offsets; lane changes showed it |
+//! | `ax.offset_tc`, `ax.offset_max` | accelerometer offset compensation of `k_x` and the loads (r6's straight-ahead mean) | s, m/s² | 1.0, 0.2 | the 0.05 m/s² offset (1σ) is 20 % of `a_x` at throttle 0.2 and moved r1-r4 by ~6 rad/s² through `k_x`; 0.2 = 4σ, the paper's +g fault is never learnt |
+//! | `kx.tc` | memory of the online `k_x` (eq. 13, instrumental variable `sign φ`) | s | 0.3 | long enough to average the slip noise (k_x within 2 % of the plant's), short enough to forget a wheel-speed fault within ~0.5 s |
+//! | `kx.hold_time` | `k_x` held this long after r6 fired | s | 0 | off: Table 2's `a_x` column reaches r1-r4 through `k_x` |
+//! | `kx.min_excitation` | `k_x` is updated while the eq. 13 divisor exceeds this × m g | 1 | 0.02 | |
+//! | `kx.min`, `kx.max` | clamp of `k_x` | 1 | 0.2, 1.5 | |
+//! | `threshold.fixed_mode` | 1: fixed thresholds, 0: adaptive (section 2.7) | switch | 0 | |
+//! | `threshold.t_hp` | T2 of the adaptive threshold (high-pass) | s | 0.1 | |
+//! | `threshold.t_lp` | T3 of the adaptive threshold (smoothing) | s | 0.3 | |
+//! | `threshold.rN.c0` | constant part of r_N's threshold | r_N unit | see below | |
+//! | `threshold.rN.c1` | static gain on the exciting input | r_N unit / input unit | | |
+//! | `threshold.rN.c2` | dynamic gain T1/T2 | r_N unit / input unit | | |
+//! | `threshold.rN.cv` | speed term: `cv / max(v_x, gate.slip_speed)` | r_N unit · m/s | | |
+//! | `threshold.rN.cl` | gain on the high-passed kinematic lateral acceleration | r_N unit / (m/s²) | | |
+//! | `threshold.rN.fixed` | r_N's threshold in fixed mode | r_N unit | | |
+//! | `debounce.fail_time` | evidence needed to raise an event | s | 0.2 | the fast residuals (r5-r8, direct sensor comparisons) fire 0.1-0.2 s before the filtered wheel residuals: an a_x fault first raises r6 alone, which matched the steering column |
+//! | `debounce.heal_time` | absence of evidence needed to clear it | s | 0.3 | |
+//! | `debounce.jump_up`, `debounce.jump_down` | AUTOSAR jump to 0 (switches) | switch | 1, 1 | |
 //!
 //! `threshold.rA-rB.X` sets X for r_A..r_B at once (e.g. `threshold.r1-r4.c0`). The exciting
-//! inputs are those of [`crate::residual::excitation`]. Threshold defaults (chosen starting
-//! points, to be tuned on fault-free campaigns): r1-r4 and r9-r12 (rad/s², input `T_m/I_ω`):
-//! c0 4, c1 0.1, c2 0.5, fixed 10; r5 (rad/s, input `v δ/l`): 0.02, 0.2, 1.0, 0.04; r6 (m/s²,
-//! input `ΣT/(r m)`): 0.5, 0.15, 0.5, 1.0; r7 (m/s², input `v² δ/l`): 0.3, 0.2, 1.0, 0.8; r8 (m/s,
-//! input `ΣT/(r m)`, gains in s): 0.2, 0.1, 0.1, 0.3.
+//! inputs are those of [`crate::residual::excitation`]. Threshold defaults: r1-r4 and r9-r12
+//! (rad/s², input `T_m/I_ω`): c0 2, c1 0.05, c2 0.5, cv 30, cl 1.0, fixed 10: the residual noise
+//! scales as `1/v_x` (slip = speed error / speed), ~2 rad/s² rms at 5.6 m/s, so `cv / v` =
+//! 5.4 rad/s² there plus c0 covers 3.5 σ; c1 covers a 5 % slope error of the tire fit (the
+//! Magic Formula's `K_x/F_z` changes by ~3 % over the wheel loads); cl covers steering
+//! transients (roll and load-transfer dynamics, not in eq. 8). Over the fault-free suite
+//! (crates/wheeldiag/tests/diagnosis/high.rs, seeds 1, 3, 11, 23, 42) the largest single-sample
+//! `|r|/th` was 1.11 (r9) and no event was raised; the paper's RR torque loss at throttle 0.2
+//! reaches 2.2× the threshold. r5 (rad/s, input `v δ/l`): 0.02, 0.2, 1.0, 0.04; r6 (m/s², input
+//! `ΣT/(r m)`): 0.5, 0.15, 0.5, 1.0; r7 (m/s², input `v² δ/l`): 0.3, 0.2, 1.0, 0.8; r8 (m/s,
+//! input `ΣT/(r m)`, gains in s): 0.2, 0.1, 0.1, 0.3 (unchanged: max 0.15-0.5 of threshold).
 
 use super::error::{ConfigError, non_negative, positive, switch};
 use crate::residual::kx::KxSettings;
+use crate::residual::yaw_offset::YawOffsetSettings;
 use crate::residual::{COUNT, ResidualSettings};
 use crate::threshold::ThresholdConstants;
 
@@ -72,27 +87,53 @@ pub struct HighLevelConfig {
 }
 
 const fn th(c0: f64, c1: f64, c2: f64, fixed: f64) -> ThresholdConstants {
-    ThresholdConstants { c0, c1, c2, fixed }
+    ThresholdConstants {
+        c0,
+        c1,
+        c2,
+        fixed,
+        cv: 0.0,
+        cl: 0.0,
+    }
 }
 
 impl Default for HighLevelConfig {
     fn default() -> Self {
-        let wheel = th(4.0, 0.1, 0.5, 10.0);
+        let wheel = ThresholdConstants {
+            cv: 30.0,
+            cl: 1.0,
+            ..th(2.0, 0.05, 0.5, 10.0)
+        };
         HighLevelConfig {
             residual: ResidualSettings {
-                filter_tc: 0.02,
+                filter_tc: 0.2,
+                accel_tc: 0.1,
                 lateral_tc: 0.05,
                 gps_tc: 0.2,
                 gps_stale_time: 0.25,
                 speed_gate: 1.5,
+                slip_gate: 3.0,
                 kx: KxSettings {
-                    tc: 0.05,
+                    tc: 0.3,
                     min_excitation: 0.02,
                     min: 0.2,
                     max: 1.5,
+                    hold_time: 0.0,
                 },
+                yaw_offset: YawOffsetSettings {
+                    tc: 1.0,
+                    max: 0.01,
+                    straight: 0.02,
+                },
+                ax_offset: YawOffsetSettings {
+                    tc: 1.0,
+                    max: 0.2,
+                    straight: 1.0,
+                },
+                straight_steer: 0.001,
+                straight_holdoff: 1.0,
             },
-            recovery_time: 0.1,
+            recovery_time: 1.0,
             spike_median: true,
             fixed_thresholds: false,
             threshold_t_hp: 0.1,
@@ -112,7 +153,7 @@ impl Default for HighLevelConfig {
                 wheel,
             ],
             debounce: DebounceTimes {
-                fail_time: 0.08,
+                fail_time: 0.2,
                 heal_time: 0.3,
                 jump_up: true,
                 jump_down: true,
@@ -133,12 +174,22 @@ impl HighLevelConfig {
         let r = &mut self.residual;
         match name {
             "filter.tc" => r.filter_tc = positive(name, value)?,
+            "filter.accel_tc" => r.accel_tc = positive(name, value)?,
             "filter.lateral_tc" => r.lateral_tc = positive(name, value)?,
             "filter.gps_tc" => r.gps_tc = positive(name, value)?,
             "gps.stale_time" => r.gps_stale_time = positive(name, value)?,
             "gate.speed" => r.speed_gate = positive(name, value)?,
+            "gate.slip_speed" => r.slip_gate = positive(name, value)?,
             "filter.spike_median" => self.spike_median = switch(name, value)?,
             "gate.recovery_time" => self.recovery_time = non_negative(name, value)?,
+            "yaw.offset_tc" => r.yaw_offset.tc = non_negative(name, value)?,
+            "yaw.offset_max" => r.yaw_offset.max = non_negative(name, value)?,
+            "yaw.straight" => r.yaw_offset.straight = non_negative(name, value)?,
+            "yaw.straight_steer" => r.straight_steer = non_negative(name, value)?,
+            "yaw.straight_holdoff" => r.straight_holdoff = non_negative(name, value)?,
+            "ax.offset_tc" => r.ax_offset.tc = non_negative(name, value)?,
+            "ax.offset_max" => r.ax_offset.max = non_negative(name, value)?,
+            "kx.hold_time" => r.kx.hold_time = non_negative(name, value)?,
             "kx.tc" => r.kx.tc = positive(name, value)?,
             "kx.min_excitation" => r.kx.min_excitation = positive(name, value)?,
             "kx.min" => r.kx.min = positive(name, value)?,
@@ -175,6 +226,8 @@ impl HighLevelConfig {
                 "c1" => t.c1 = v,
                 "c2" => t.c2 = v,
                 "fixed" => t.fixed = v,
+                "cv" => t.cv = v,
+                "cl" => t.cl = v,
                 _ => return Err(unknown()),
             }
         }

@@ -28,7 +28,7 @@ use crate::isolation::debounce::{
 use crate::isolation::matching::{Isolation, isolate};
 use crate::isolation::matrix::{COLUMNS, SignatureMatrix, TABLE2};
 use crate::residual::inputs::InputConditioner;
-use crate::residual::{COUNT, ResidualGenerator, ResidualValues, excitation};
+use crate::residual::{COUNT, ResidualGenerator, ResidualValues, bit, excitation};
 use crate::sample::VehicleSample;
 use crate::threshold::ExcitationBank;
 use crate::vehicle::VehicleModelParams;
@@ -88,9 +88,15 @@ pub struct HighLevelDiagnoser {
     /// Slots whose debouncer is passed and holds no event (bit k = slot k): a PrePassed or
     /// NotEvaluable report leaves them unchanged, so they are reported to only on PreFailed.
     settled: u16,
+    /// Per slot: the residuals seen over threshold while the slot was the decision (reset when
+    /// it is neither the decision nor holds an event); the hysteresis holds a slot only for
+    /// patterns inside it.
+    seen: [u16; SLOTS],
+    /// Bumped whenever `seen` of a failed slot changes (part of the decision cache key).
+    seen_version: u32,
     /// The isolation decision of the last step and what it was computed from
-    /// (`over`, `evaluable`, `failed`); the decision is a function of those three.
-    decided: Option<((u16, u16, u16), Isolation)>,
+    /// (`over`, `evaluable`, `failed`, `seen_version`); the decision is a function of those.
+    decided: Option<((u16, u16, u16, u32), Isolation)>,
     out: HighLevelOutput,
 }
 
@@ -131,6 +137,8 @@ impl HighLevelDiagnoser {
             excitation: ExcitationBank::new(dt, config.threshold_t_hp, config.threshold_t_lp),
             events: EventManager::new(params, ids),
             failed: 0,
+            seen: [0; SLOTS],
+            seen_version: 0,
             settled: ALL_SLOTS,
             decided: None,
             out: HighLevelOutput {
@@ -174,6 +182,10 @@ impl HighLevelDiagnoser {
     /// Diagnoses one vehicle sample.
     pub fn step(&mut self, s: &VehicleSample) -> &HighLevelOutput {
         let x = self.inputs.condition(s);
+        // The online k_x is held while r6 fired in the last step (and for the hold time
+        // after): an accelerometer fault corrupts eq. (13)'s numerator, and the memory would
+        // leave r1-r4 wrong long after the fault (they see it through the loads anyway).
+        self.residuals.hold_kx(self.out.over & bit(6) != 0);
         let out = &mut self.out;
         out.t = s.t;
         out.valid = x.valid;
@@ -188,9 +200,11 @@ impl HighLevelDiagnoser {
             }
         } else {
             self.excitation.update(&v.excitation);
+            let lateral = self.excitation.get(excitation::LATERAL);
+            let inv_speed = v.inv_speed;
             let per_residual = self.thresholds.iter().zip(excitation::OF_RESIDUAL);
             for (th, (c, e)) in out.thresholds.iter_mut().zip(per_residual) {
-                *th = c.threshold(self.excitation.get(e), false);
+                *th = c.threshold_with(self.excitation.get(e), lateral, inv_speed);
             }
         }
         let mut over = 0u16;
@@ -203,11 +217,11 @@ impl HighLevelDiagnoser {
         over &= evaluable;
         out.over = over;
 
-        let key = (over, evaluable, self.failed);
+        let key = (over, evaluable, self.failed, self.seen_version);
         let decision = match self.decided {
             Some((k, d)) if k == key => d,
             _ => {
-                let d = decide(over, evaluable, self.failed);
+                let d = decide(over, evaluable, self.failed, &self.seen);
                 self.decided = Some((key, d));
                 d
             }
@@ -219,6 +233,20 @@ impl HighLevelDiagnoser {
             Isolation::Isolated { column, .. } => (1 << column, 0),
             Isolation::Unknown { candidates } => (1 << UNKNOWN_SLOT, candidates),
         };
+        for (c, seen) in self.seen.iter_mut().enumerate() {
+            let bit = 1u16 << c;
+            let new = if chosen & bit != 0 {
+                *seen | over
+            } else if self.failed & bit == 0 {
+                0
+            } else {
+                *seen
+            };
+            if new != *seen && self.failed & bit != 0 {
+                self.seen_version = self.seen_version.wrapping_add(1);
+            }
+            *seen = new;
+        }
         out.changes.clear();
         // Only slots that can change: not settled, or about to get PreFailed. Ascending slot
         // order, so that the changes come in slot order.
@@ -273,17 +301,23 @@ impl HighLevelDiagnoser {
 }
 
 /// The isolation decision for the residuals `over` threshold among the `evaluable` ones, with
-/// the slots `failed` holding an event: [`isolate`] by Table 2, then the hysteresis of the
-/// module doc.
-fn decide(over: u16, evaluable: u16, failed: u16) -> Isolation {
+/// the slots `failed` holding an event and the residuals `seen` over threshold while each was
+/// the decision: [`isolate`] by Table 2, then the hysteresis of the module doc.
+fn decide(over: u16, evaluable: u16, failed: u16, seen: &[u16; SLOTS]) -> Isolation {
     let mut decision = isolate(&TABLE2, over, evaluable);
+    // A pattern that is exactly one full column (every residual of it evaluable and over
+    // threshold, nothing else) is a new fault, not a tail.
+    let exact = matches!(decision, Isolation::Isolated { column, .. }
+        if TABLE2.columns.get(usize::from(column)).is_some_and(|c| *c == over && c & evaluable == *c));
     // Hysteresis: a confirmed fault whose column still contains every residual over
-    // threshold keeps explaining them, so the decaying tail of its residuals (a subset of its
-    // column) is not re-isolated as a smaller column.
-    if over != 0 && failed != 0 {
+    // threshold, and which has seen each of them over threshold while it was the decision,
+    // keeps explaining them, so the decaying tail of its residuals (a subset of its column)
+    // is not re-isolated as a smaller column; a residual it never raised starts a new
+    // isolation (sequential faults).
+    if over != 0 && failed != 0 && !exact {
         let mut sticky = 0u16;
-        for (c, col) in TABLE2.columns.iter().enumerate() {
-            if failed & (1 << c) != 0 && over & !col == 0 {
+        for (c, (col, seen)) in TABLE2.columns.iter().zip(seen).enumerate() {
+            if failed & (1 << c) != 0 && over & !col == 0 && over & !seen == 0 {
                 sticky |= 1 << c;
             }
         }

@@ -131,7 +131,8 @@ struct Run {
     plant_kx: f64,
 }
 
-/// Drives 3 s at constant torque `torque` from 6 m/s, fault active in [1.0, 2.0) s.
+/// Drives 5 s at constant torque `torque` from 6 m/s, fault active in [2.0, 3.0) s (the
+/// residuals are evaluable from the recovery time, 1 s, on).
 fn run_straight(torque: f64, plant_kx: f64, fault: Fault, config: HighLevelConfig) -> Run {
     let p = VehicleModelParams::default();
     let mut d = HighLevelDiagnoser::new(p, config, DT).unwrap();
@@ -142,9 +143,9 @@ fn run_straight(torque: f64, plant_kx: f64, fault: Fault, config: HighLevelConfi
         ended: Vec::new(),
         plant_kx,
     };
-    for k in 0..3000 {
+    for k in 0..5000 {
         let t = k as f64 * DT;
-        let active = (1.0..2.0).contains(&t);
+        let active = (2.0..3.0).contains(&t);
         let cmd = [torque; 4];
         let mut delivered = cmd;
         if let (true, Fault::TorqueGain(w, g)) = (active, fault) {
@@ -180,7 +181,7 @@ fn fault_free_consistent_data_keeps_every_residual_near_zero() {
     let run = run_straight(60.0, 1.0, Fault::None, cfg);
     assert!(run.began.is_empty(), "{:?}", run.began);
     for j in 0..COUNT {
-        let m = max_abs(&run, j, 0.2, 3.0);
+        let m = max_abs(&run, j, 1.5, 5.0);
         // Far below the constant part of the threshold: the residual forms are consistent with
         // the model that generated the data (what is left is the sub-step discretisation).
         let c0 = cfg.thresholds[j].c0;
@@ -203,7 +204,7 @@ fn kx_estimate_converges_to_the_true_tire_and_keeps_r1_r4_at_zero() {
         last.values.kx
     );
     for j in 0..4 {
-        assert!(max_abs(&run, j, 0.5, 3.0) < 0.1, "r{}", j + 1);
+        assert!(max_abs(&run, j, 1.5, 5.0) < 0.1, "r{}", j + 1);
     }
     // r9-r12 use the nominal k_x = 1 and see the model error: the force is underestimated...
     // no: the true tire is softer, so the plant runs a larger slip and the nominal model
@@ -229,8 +230,8 @@ fn expect_isolated(fault: Fault, target: FaultTarget, moved: u16) {
     // The residuals of the signature move under the fault.
     for j in 0..COUNT {
         if moved & (1 << j) != 0 {
-            let before = max_abs(&run, j, 0.5, 1.0);
-            let during = max_abs(&run, j, 1.0, 2.0);
+            let before = max_abs(&run, j, 1.5, 2.0);
+            let during = max_abs(&run, j, 2.0, 3.0);
             assert!(
                 during > 10.0 * before.max(1e-6),
                 "{target}: r{} {before} -> {during}",
@@ -249,7 +250,7 @@ fn expect_isolated(fault: Fault, target: FaultTarget, moved: u16) {
         run.began
     );
     assert!(
-        (1.0..1.5).contains(&first.detected_at),
+        (2.0..2.5).contains(&first.detected_at),
         "{target}: {}",
         first.detected_at
     );
@@ -263,10 +264,18 @@ fn expect_isolated(fault: Fault, target: FaultTarget, moved: u16) {
         .ended
         .iter()
         .find(|e| e.detected_at == first.detected_at);
-    let c = cleared
-        .and_then(|e| e.cleared_at)
-        .unwrap_or_else(|| panic!("{target} not cleared"));
-    assert!((2.0..2.8).contains(&c), "{target}: cleared at {c}");
+    let c = cleared.and_then(|e| e.cleared_at).unwrap_or_else(|| {
+        let tail: Vec<(f64, u16, f64)> = run
+            .outputs
+            .iter()
+            .filter(|o| o.t > 2.9 && (o.t * 1000.0) as i64 % 50 == 0)
+            .map(|o| (o.t, o.over, o.values.kx))
+            .collect();
+        panic!("{target} not cleared: {tail:?}")
+    });
+    // The 0.2 s input filter and the k_x memory (0.3 s) let an accelerometer offset that drove
+    // k_x into its clamp fade over about a second, plus the heal time.
+    assert!((3.0..4.5).contains(&c), "{target}: cleared at {c}");
 }
 
 #[test]
@@ -331,7 +340,7 @@ fn a_drive_torque_loss_is_isolated_as_the_motor_not_the_wheel_speed() {
     let during = run
         .outputs
         .iter()
-        .find(|o| (1.5..1.501).contains(&o.t))
+        .find(|o| (2.9..2.901).contains(&o.t))
         .unwrap();
     assert!(
         (during.values.r[3] - 30.0 / 1.3).abs() < 1.5,
@@ -370,7 +379,7 @@ fn missing_samples_never_give_nan_and_never_raise_or_heal() {
     let mut d = HighLevelDiagnoser::new(p, HighLevelConfig::default(), DT).unwrap();
     let mut plant = StraightPlant::new(p, 1.0, 6.0);
     let mut seed = 7u64;
-    for k in 0..3000 {
+    for k in 0..5000 {
         let t = k as f64 * DT;
         let mut s = plant.advance(t, [60.0; 4], [60.0; 4]);
         // Channel dropouts of random length on a random channel from 0.5 s on.
@@ -425,7 +434,7 @@ fn a_confirmed_fault_is_held_not_healed_during_a_dropout() {
     let mut d = HighLevelDiagnoser::new(p, HighLevelConfig::default(), DT).unwrap();
     let mut plant = StraightPlant::new(p, 1.0, 6.0);
     let mut ended = 0;
-    for k in 0..3000 {
+    for k in 0..5000 {
         let t = k as f64 * DT;
         let mut s = plant.advance(t, [60.0; 4], [60.0; 4]);
         if t >= 1.0 {
@@ -491,7 +500,7 @@ fn steering_manoeuvre_keeps_r5_r7_at_zero_and_moves_them_under_faults() {
         let mut delta_prev = 0.0;
         let mut max_before = [0.0f64; 3];
         let mut max_during = [0.0f64; 3];
-        for k in 0..3000 {
+        for k in 0..5000 {
             let t = k as f64 * DT;
             let delta = 0.03 * libm::sin(2.0 * core::f64::consts::PI * 0.5 * t);
             let [vy_dot, _] = b.step(&p, v, delta_prev, delta, DT);

@@ -5,14 +5,20 @@
 //! `φ = cos δ (F_zfl tanh(ε_x κ_fl) + F_zfr tanh(ε_x κ_fr)) + F_zrl tanh(ε_x κ_rl)
 //!      + F_zrr tanh(ε_x κ_rr)` (N), as eq. (11) neglects the lateral forces.
 //! Eq. (13) divides `y` by `φ`, which vanishes while coasting: `k_x` is observable only while
-//! the driving slips are clearly non-zero (ERRATA). The estimator is therefore recursive least
-//! squares with exponential forgetting for one parameter, updated only while `|φ|` exceeds a
-//! minimum excitation (and every input is usable), and held otherwise:
+//! the driving slips are clearly non-zero (ERRATA). The estimator is therefore a recursive
+//! instrumental-variable estimate with exponential forgetting for one parameter, instrument
+//! `z = sign(φ)`, updated only while `|φ|` exceeds a minimum excitation (and every input is
+//! usable), and held otherwise:
 //!
-//! `S_φφ ← λ S_φφ + φ²`, `S_yφ ← λ S_yφ + y φ`, `k_x = clamp(S_yφ / S_φφ, k_min, k_max)`,
+//! `S_φ ← λ S_φ + z φ = λ S_φ + |φ|`, `S_y ← λ S_y + z y`, `k_x = clamp(S_y / S_φ, k_min, k_max)`,
 //! `λ = exp(−dt / T_kx)`,
 //!
-//! which is eq. (13) averaged over the memory `T_kx`. It starts at the nominal `k_x`. The clamp
+//! which is eq. (13) as a ratio of the two sides averaged over the memory `T_kx`. Least squares
+//! (`z = φ`) would be biased toward zero by the noise in `φ` (errors in variables: the slips
+//! of a 0.1 % drive are formed from noisy speeds), since `E[φ²]` contains the noise variance;
+//! with `z = sign(φ)`, uncorrelated with the noise of a clearly excited `φ`, the ratio is
+//! unbiased. It also weighs samples by `|φ|` instead of `φ²`, so a fault that drove `φ` up
+//! (a wheel-speed offset) is forgotten within a few `T_kx` once it ends. It starts at the nominal `k_x`. The clamp
 //! acts on the memory as well (`S_yφ = k_x S_φφ`), so that after a sensor fault that drove the
 //! estimate into the clamp it recovers within a few `T_kx`.
 
@@ -27,6 +33,8 @@ pub struct KxSettings {
     pub min: f64,
     /// Upper clamp of the estimate.
     pub max: f64,
+    /// Time the estimate is held after a bicycle-model residual fired, s.
+    pub hold_time: f64,
 }
 
 /// The recursive estimator of `k_x`.
@@ -69,9 +77,10 @@ impl KxEstimator {
         self.observable =
             inputs_ok && y.is_finite() && phi.is_finite() && libm::fabs(phi) >= self.min_phi;
         if self.observable {
-            self.s_pp = self.lambda * self.s_pp + phi * phi;
-            self.s_yp = self.lambda * self.s_yp + y * phi;
-            // s_pp >= phi² >= min_phi² > 0 here unless min_phi is 0 and phi is 0.
+            let z = if phi < 0.0 { -1.0 } else { 1.0 };
+            self.s_pp = self.lambda * self.s_pp + z * phi;
+            self.s_yp = self.lambda * self.s_yp + z * y;
+            // s_pp >= |phi| >= min_phi > 0 here unless min_phi is 0 and phi is 0.
             if self.s_pp > 0.0 {
                 let k = self.s_yp / self.s_pp;
                 if k.is_finite() {
@@ -108,6 +117,7 @@ mod tests {
         min_excitation: 0.02,
         min: 0.1,
         max: 3.0,
+        hold_time: 1.0,
     };
 
     #[test]
@@ -138,7 +148,7 @@ mod tests {
             let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
             e.update(1.2 * 2000.0 + 200.0 * u, 2000.0, true);
         }
-        // Noise std 200/sqrt(12) N over ~T/dt = 50 effective samples: 8 N / 2000 N = 0.004.
+        // Noise std 200/sqrt(12) N over ~2T/dt = 100 effective samples: 6 N / 2000 N = 0.003.
         assert!((e.value() - 1.2).abs() < 0.02, "{}", e.value());
     }
 

@@ -14,14 +14,16 @@ pub mod inputs;
 pub mod kx;
 pub mod lateral;
 pub mod wheel;
+pub mod yaw_offset;
 
 use crate::math::tanh::tanh4;
 use crate::vehicle::VehicleModelParams;
 use crate::vehicle::load::LoadTransfer;
-use crate::vehicle::slip::{longitudinal_slips, wheel_centre_speeds};
+use crate::vehicle::slip::{longitudinal_slips, wheel_frame_speeds};
 use crate::vehicle::wheel::ROLLING_FADE_SPEED;
 use inputs::{ConditionedInputs, channel as ch};
 use kx::{KxEstimator, KxSettings};
+use yaw_offset::{YawOffset, YawOffsetSettings};
 
 /// Number of high-level residuals.
 pub const COUNT: usize = 12;
@@ -66,6 +68,9 @@ pub const CHANNEL_DEPS: [u16; COUNT] = [
     WHEEL_COMMON | (ch::OMEGA_FL << 3) | (ch::TORQUE_FL << 3),
 ];
 
+/// Channels behind the yaw-rate offset estimate.
+const YAW_DEPS: u16 = ch::YAW_RATE | ch::VX | ch::STEER;
+
 /// Channels behind the `k_x` regression (eq. 12).
 pub const KX_DEPS: u16 = WHEEL_COMMON | ch::STEER | ch::OMEGA_ALL;
 
@@ -103,9 +108,11 @@ pub mod excitation {
 /// Settings of the residual generator (filter time constants, gates), SI units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResidualSettings {
-    /// Time constant of the filtered derivatives and of the equal model-side low-passes (r1-r4,
-    /// r6, r9-r12), s.
+    /// Time constant of the input filter of r1-r4, r9-r12 and the `k_x` regression
+    /// ([`wheel`]), s.
     pub filter_tc: f64,
+    /// Time constant of r6's filtered derivative of `v_x` and equal model-side low-pass, s.
+    pub accel_tc: f64,
     /// Low-pass of r5 and r7, s.
     pub lateral_tc: f64,
     /// Low-pass of r8, s.
@@ -115,8 +122,31 @@ pub struct ResidualSettings {
     /// Speed gate: below it the slip-based and bicycle-model residuals are not evaluable and
     /// the slip divisors are floored to it, m/s.
     pub speed_gate: f64,
+    /// Slip gate: below it r1-r4, r9-r12 and the `k_x` update are not evaluable (a slip of
+    /// 0.1-0.2 % is not measurable from production wheel-speed and `v_x` signals at walking
+    /// pace), and the slip divisors are floored to it, m/s.
+    pub slip_gate: f64,
     /// Online `k_x` estimator.
     pub kx: KxSettings,
+    /// Yaw-rate offset compensation of the slips ([`yaw_offset`]).
+    pub yaw_offset: YawOffsetSettings,
+    /// Longitudinal-accelerometer offset compensation of the `k_x` regression and the loads
+    /// ([`yaw_offset`] applied to r6: `a_x − v̇_x` while driving straight is the offset).
+    pub ax_offset: YawOffsetSettings,
+    /// Largest steering angle at which the offsets are learnt, rad.
+    pub straight_steer: f64,
+    /// Time of straight-ahead steering before the offsets are learnt, s.
+    pub straight_holdoff: f64,
+}
+
+/// `time / dt` rounded up, as a sample count (0 for a non-positive or non-finite time).
+fn holdoff_samples(time: f64, dt: f64) -> u32 {
+    let n = libm::ceil(time / dt);
+    if n.is_finite() && n > 0.0 {
+        n.min(1e9) as u32
+    } else {
+        0
+    }
 }
 
 /// Everything one step of the residual generator yields.
@@ -146,6 +176,10 @@ pub struct ResidualValues {
     pub yaw_rate_est: f64,
     /// Whether the speed gate was open (`v_x >= speed_gate` and `v_x` usable).
     pub speed_ok: bool,
+    /// Yaw-rate offset estimate subtracted in the slips ([`yaw_offset`]), rad/s.
+    pub yaw_offset: f64,
+    /// `1 / max(v_x, v_slip)` with the slip gate speed, 1/(m/s) (threshold speed term).
+    pub inv_speed: f64,
 }
 
 /// Factors of the models that depend on the parameters only, computed once (SI units).
@@ -153,8 +187,8 @@ pub struct ResidualValues {
 struct Derived {
     half_tracks: [f64; 2],
     loads: LoadTransfer,
-    /// `f_roll r_eff / ω_fade`: rolling-resistance moment per N of load per rad/s below the
-    /// fade speed, m·s/rad.
+    /// `r_eff / ω_fade`: rolling-resistance moment per N of load, per unit coefficient, per
+    /// rad/s below the fade speed, m·s/rad.
     rolling: f64,
     /// `1 / I_ω`, 1/(kg·m²).
     inv_i_w: f64,
@@ -162,6 +196,8 @@ struct Derived {
     inv_wheelbase: f64,
     /// `1 / (r_eff m)`, 1/(kg·m).
     inv_r_m: f64,
+    /// Lateral force of one front wheel per m/s² of lateral acceleration, `m l_r / (2 l)`, kg.
+    front_lateral: f64,
 }
 
 impl Derived {
@@ -169,10 +205,11 @@ impl Derived {
         Derived {
             half_tracks: p.half_tracks(),
             loads: LoadTransfer::new(p),
-            rolling: p.f_roll * p.r_eff,
+            rolling: p.r_eff,
             inv_i_w: 1.0 / p.i_w,
             inv_wheelbase: 1.0 / p.wheelbase(),
             inv_r_m: 1.0 / (p.r_eff * p.mass),
+            front_lateral: 0.5 * p.mass * p.lr / p.wheelbase(),
         }
     }
 }
@@ -185,9 +222,25 @@ pub struct ResidualGenerator {
     d: Derived,
     dt: f64,
     kx: KxEstimator,
-    wheel: wheel::WheelResiduals,
+    wheel: wheel::WheelFilter,
     lateral: lateral::LateralResiduals,
     gps: gps::GpsResidual,
+    yaw_offset: YawOffset,
+    ax_offset: YawOffset,
+    /// r6 of the previous step, m/s².
+    last_r6: f64,
+    /// Steps for which the online `k_x` is still held (see [`ResidualGenerator::hold_kx`]).
+    kx_hold: u32,
+    /// The hold time in steps.
+    kx_hold_samples: u32,
+    /// Consecutive samples with straight-ahead steering.
+    straight_for: u32,
+    /// Samples of straight-ahead steering before the offsets are learnt.
+    straight_holdoff: u32,
+    /// `ψ̇_est` of the previous step, rad/s.
+    last_yaw_est: f64,
+    /// `v_y,est` of the previous step, m/s (front wheel-frame speeds).
+    last_vy_est: f64,
 }
 
 impl ResidualGenerator {
@@ -195,13 +248,33 @@ impl ResidualGenerator {
     pub fn new(p: VehicleModelParams, s: ResidualSettings, dt: f64) -> Self {
         ResidualGenerator {
             kx: KxEstimator::new(&s.kx, p.k_x, dt, p.mass * p.g),
-            wheel: wheel::WheelResiduals::new(dt, s.filter_tc),
-            lateral: lateral::LateralResiduals::new(&p, dt, s.filter_tc, s.lateral_tc),
+            wheel: wheel::WheelFilter::new(dt, s.filter_tc),
+            lateral: lateral::LateralResiduals::new(&p, dt, s.accel_tc, s.lateral_tc),
             gps: gps::GpsResidual::new(dt, s.gps_tc, s.gps_stale_time),
+            yaw_offset: YawOffset::new(&s.yaw_offset, dt),
+            ax_offset: YawOffset::new(&s.ax_offset, dt),
+            last_r6: 0.0,
+            kx_hold: 0,
+            kx_hold_samples: holdoff_samples(s.kx.hold_time, dt),
+            straight_holdoff: holdoff_samples(s.straight_holdoff, dt),
+            // A run counts as having started straight, but the first half of the hold-off
+            // is waited for all the same: the filters' start-up transient is not an offset.
+            straight_for: holdoff_samples(0.5 * s.straight_holdoff, dt),
+            last_yaw_est: 0.0,
+            last_vy_est: 0.0,
             d: Derived::new(&p),
             p,
             s,
             dt,
+        }
+    }
+
+    /// Holds the online `k_x` (no update) from now for the `k_x` hold time when `hold` is
+    /// true, so that the filtered inputs carry no trace of what caused it when updates resume.
+    #[inline]
+    pub fn hold_kx(&mut self, hold: bool) {
+        if hold {
+            self.kx_hold = self.kx_hold_samples;
         }
     }
 
@@ -213,44 +286,87 @@ impl ResidualGenerator {
         let usable = x.usable;
         let v_gate = self.s.speed_gate;
         let speed_ok = usable & ch::VX != 0 && x.vx >= v_gate;
+        let slip_gate = self.s.slip_gate;
+        let slip_ok = usable & ch::VX != 0 && x.vx >= slip_gate;
 
-        // Slips (eq. 6), loads (eq. 8), tanh terms of eq. (4).
-        let vc = wheel_centre_speeds(x.vx, x.yaw_rate, d.half_tracks);
-        let kappa = longitudinal_slips(p.r_eff, &x.omega, &vc, v_gate);
-        let fz = d.loads.loads(x.ax, x.ay);
+        // Filtered inputs (see `wheel`), slips (eq. 6), loads (eq. 8), tanh terms of eq. (4).
+        let f = self.wheel.update(x, self.last_vy_est);
+        // Straight ahead: the offsets are learnt only with the wheels (nearly) straight, before
+        // any steering transient can reach the yaw rate or the accelerations.
+        // The steering must have been straight for the hold-off time (the yaw and roll
+        // transients of a manoeuvre have decayed). Validity, not usability, gates the learning, so it runs from the first sample.
+        if libm::fabs(x.steer) < self.s.straight_steer {
+            self.straight_for = self.straight_for.saturating_add(1);
+        } else {
+            self.straight_for = 0;
+        }
+        let yaw_ok = self.straight_for >= self.straight_holdoff
+            && x.valid & YAW_DEPS == YAW_DEPS
+            && x.vx >= v_gate;
+        let offset = self
+            .yaw_offset
+            .update(f.yaw_rate, self.last_yaw_est, yaw_ok);
+        // Front wheel angle: the measured steering angle less the compliance steer of the
+        // front lateral force per wheel, `m a_y l_r / (2 l)` in quasi-steady cornering.
+        let wheel_steer = f.steer - p.compliance_steer_f * d.front_lateral * f.ay;
+        let vc = wheel_frame_speeds(
+            f.vx,
+            f.vy,
+            f.yaw_rate - offset,
+            wheel_steer,
+            p.lf,
+            d.half_tracks,
+        );
+        let kappa = longitudinal_slips(p.r_eff, &f.omega, &vc, slip_gate);
+        // r6 = a_x − v̇_x (+ ψ̇ v_y) while driving straight is the accelerometer's offset.
+        let ax_ok = yaw_ok && x.valid & ch::AX != 0;
+        let ax_offset = self.ax_offset.update(self.last_r6, 0.0, ax_ok);
+        let ax = f.ax - ax_offset;
+        let fz = d.loads.loads(ax, f.ay);
         let th = tanh4(kappa.map(|k| p.eps_x * k));
         let [t0, t1, t2, t3] = th;
         let [z0, z1, z2, z3] = fz;
 
-        // Online k_x (eqs. 12-13).
-        let phi = libm::cos(x.steer) * (z0 * t0 + z1 * t1) + z2 * t2 + z3 * t3;
-        let kx_inputs = usable & KX_DEPS == KX_DEPS && speed_ok;
-        let kx = self.kx.update(p.mass * x.ax, phi, kx_inputs);
+        // Online k_x (eqs. 11-13), eq. (11) with the aerodynamic drag added.
+        let phi = libm::cos(f.steer) * (z0 * t0 + z1 * t1) + z2 * t2 + z3 * t3;
+        // Eq. (1) with the ERRATA sign: the front lateral force (quasi-static share of the
+        // axle, `m a_y l_r / l`) pulls back by `F_yf sin δ`. Section 2.5 assumes the
+        // longitudinal force larger than the lateral one: k_x is held otherwise.
+        let lateral = 2.0 * d.front_lateral * f.ay;
+        let y =
+            p.mass * ax + p.aero_drag * f.vx * libm::fabs(f.vx) + lateral * libm::sin(wheel_steer);
+        // The lateral force by the bicycle model (`m ψ̇_est v_x`), not by the a_y sensor, so
+        // that an accelerometer fault does not hold k_x.
+        let longitudinal = libm::fabs(y) > libm::fabs(p.mass * self.last_yaw_est * f.vx);
+        let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && self.kx_hold == 0;
+        self.kx_hold = self.kx_hold.saturating_sub(1);
+        let kx = self.kx.update(y, phi, kx_inputs);
 
-        // Model wheel accelerations (eq. 9) with both force estimates; the rolling-resistance
-        // moment as in `vehicle::wheel::rolling_resistance`.
-        let mut online = [0.0; 4];
-        let mut nominal = [0.0; 4];
-        let mut fx = [0.0; 4];
-        let mut fx_nom = [0.0; 4];
-        let per_wheel = th.iter().zip(&fz).zip(x.torque.iter().zip(&x.omega));
-        let outs = online
-            .iter_mut()
-            .zip(nominal.iter_mut())
-            .zip(fx.iter_mut().zip(fx_nom.iter_mut()));
-        for (((t, z), (tq, w)), ((a, b), (f, fnom))) in per_wheel.zip(outs) {
-            let base = z * t;
-            *f = kx * base;
-            *fnom = p.k_x * base;
-            let s = (w * (1.0 / ROLLING_FADE_SPEED)).clamp(-1.0, 1.0);
-            let free = tq - d.rolling * z * s;
-            *a = (free - p.r_eff * *f) * d.inv_i_w;
-            *b = (free - p.r_eff * *fnom) * d.inv_i_w;
-        }
+        // Model wheel accelerations (eq. 9) with both force estimates, minus the filtered
+        // measured ones (eq. 10); the rolling-resistance moment as in
+        // `vehicle::wheel::rolling_resistance`, its coefficient growing with speed.
+        let f_roll = (p.f_roll + p.f_roll_speed * libm::fabs(f.vx)) * d.rolling;
         let mut r_on = [0.0; 4];
         let mut r_nom = [0.0; 4];
-        self.wheel
-            .update(&online, &nominal, &x.omega, &mut r_on, &mut r_nom);
+        let mut fx = [0.0; 4];
+        let mut fx_nom = [0.0; 4];
+        let per_wheel = th
+            .iter()
+            .zip(&fz)
+            .zip(f.torque.iter().zip(&f.omega).zip(&f.omega_dot));
+        let outs = r_on
+            .iter_mut()
+            .zip(r_nom.iter_mut())
+            .zip(fx.iter_mut().zip(fx_nom.iter_mut()));
+        for (((t, z), ((tq, w), wd)), ((a, b), (fo, fnom))) in per_wheel.zip(outs) {
+            let base = z * t;
+            *fo = kx * base;
+            *fnom = p.k_x * base;
+            let s = (w * (1.0 / ROLLING_FADE_SPEED)).clamp(-1.0, 1.0);
+            let free = tq - f_roll * z * s;
+            *a = (free - p.r_eff * *fo) * d.inv_i_w - wd;
+            *b = (free - p.r_eff * *fnom) * d.inv_i_w - wd;
+        }
 
         // r5-r7 (eqs. 20-23).
         let v_model = if x.vx > v_gate { x.vx } else { v_gate };
@@ -278,6 +394,9 @@ impl ResidualGenerator {
         if !speed_ok {
             evaluable &= !SPEED_GATED;
         }
+        if !slip_ok {
+            evaluable &= !(R1_R4 | R9_R12);
+        }
         out.evaluable = evaluable;
 
         let [q0, q1, q2, q3] = x.torque;
@@ -299,6 +418,11 @@ impl ResidualGenerator {
         out.fz = fz;
         out.vy_est = lat.vy_est;
         out.yaw_rate_est = lat.yaw_rate_est;
+        self.last_yaw_est = lat.yaw_rate_est;
+        self.last_vy_est = lat.vy_est;
+        self.last_r6 = lat.r6;
+        out.yaw_offset = offset;
         out.speed_ok = speed_ok;
+        out.inv_speed = 1.0 / if x.vx > slip_gate { x.vx } else { slip_gate };
     }
 }

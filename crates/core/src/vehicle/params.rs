@@ -53,6 +53,18 @@ pub struct VehicleModelParams {
     /// `f_roll`: rolling-resistance coefficient, dimensionless: `M_yrr = f_roll F_z r_eff`
     /// (eq. 9). The paper drops M_yrr (section 2.4); 0 gives its form.
     pub f_roll: f64,
+    /// `f_roll_speed`: speed term of the rolling-resistance coefficient, s/m:
+    /// `f = f_roll + f_roll_speed |v_x|` (Gillespie, *Fundamentals of Vehicle Dynamics*, ch. 4:
+    /// `f = f_0 (1 + v / 160 km/h)`). 0 gives a constant coefficient.
+    pub f_roll_speed: f64,
+    /// `aero_drag`: aerodynamic drag factor `ρ c_d A / 2`, kg/m, so that the drag force is
+    /// `aero_drag v_x²`. Eq. (11) neglects it; the `k_x` regression adds it to `m a_x` (at
+    /// 130 km/h it is most of the drive force). 0 gives the paper's form.
+    pub aero_drag: f64,
+    /// `compliance_steer_f`: lateral-force compliance steer of each front wheel, rad/N: the
+    /// wheel turns by `δ − e F_y` (steering system and bushing compliance, Gillespie ch. 6), used
+    /// for the front wheel-frame speeds of the slips. 0: rigid steering.
+    pub compliance_steer_f: f64,
 }
 
 impl Default for VehicleModelParams {
@@ -84,6 +96,9 @@ impl Default for VehicleModelParams {
             // Wong, Theory of Ground Vehicles, 4th ed., table 1.1: passenger-car tires on
             // concrete 0.010-0.015.
             f_roll: 0.010,
+            f_roll_speed: 0.0,
+            aero_drag: 0.0,
+            compliance_steer_f: 0.0,
         }
     }
 }
@@ -121,12 +136,15 @@ impl VehicleModelParams {
             "c_alpha_f" => &mut self.c_alpha_f,
             "c_alpha_r" => &mut self.c_alpha_r,
             "g" => &mut self.g,
-            "k_f" | "k_r" | "f_roll" => {
+            "k_f" | "k_r" | "f_roll" | "f_roll_speed" | "aero_drag" | "compliance_steer_f" => {
                 let v = non_negative(name, value)?;
                 match name {
                     "k_f" => self.k_f = v,
                     "k_r" => self.k_r = v,
-                    _ => self.f_roll = v,
+                    "f_roll" => self.f_roll = v,
+                    "f_roll_speed" => self.f_roll_speed = v,
+                    "compliance_steer_f" => self.compliance_steer_f = v,
+                    _ => self.aero_drag = v,
                 }
                 return Ok(());
             }
@@ -167,6 +185,9 @@ impl VehicleModelParams {
             }
         }
         non_negative("f_roll", self.f_roll)?;
+        non_negative("f_roll_speed", self.f_roll_speed)?;
+        non_negative("aero_drag", self.aero_drag)?;
+        non_negative("compliance_steer_f", self.compliance_steer_f)?;
         if self.sprung_mass > self.mass {
             return Err(ConfigError::invalid("sprung_mass", "must not exceed mass"));
         }

@@ -22,6 +22,27 @@ pub fn wheel_centre_speeds(vx: f64, yaw_rate: f64, half_tracks: [f64; 2]) -> [f6
     ]
 }
 
+/// Longitudinal speeds of the four wheel centres in each wheel's own frame, m/s: the front
+/// wheels are steered by `δ`, so their rolling direction sees
+/// `(v_x ∓ b_f ψ̇) cos δ + (v_y + l_f ψ̇) sin δ`; the rear ones `v_x ∓ b_r ψ̇`. Eq. (6) divides
+/// by the vehicle-frame speed of [`wheel_centre_speeds`]; in a turn at `δ` = 0.03 rad the two
+/// differ by `δ²/2 − α_f δ` ≈ 5e-4 of the speed, as much as the driving slip of a cruise, so the
+/// wheel-frame speed is used for the front slips.
+#[inline]
+pub fn wheel_frame_speeds(
+    vx: f64,
+    vy: f64,
+    yaw_rate: f64,
+    steer: f64,
+    lf: f64,
+    half_tracks: [f64; 2],
+) -> [f64; 4] {
+    let [fl, fr, rl, rr] = wheel_centre_speeds(vx, yaw_rate, half_tracks);
+    let (s, c) = (libm::sin(steer), libm::cos(steer));
+    let lateral = (vy + lf * yaw_rate) * s;
+    [fl * c + lateral, fr * c + lateral, rl, rr]
+}
+
 /// The regularised divisor `max(|v|, v_floor)`, m/s.
 #[inline]
 pub fn regularised_speed(v: f64, v_floor: f64) -> f64 {
@@ -91,6 +112,20 @@ mod tests {
         assert_relative_eq!(a[1], 0.05 - (0.2 + 0.7) / 10.4, epsilon = 1e-12);
         assert_relative_eq!(a[2], -(0.2 - 0.75) / 9.6, epsilon = 1e-12);
         assert_relative_eq!(a[3], -(0.2 - 0.75) / 10.4, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn front_wheel_frame_speeds_include_the_steering_angle() {
+        // δ = 0.1, v_y = 0.2, ψ̇ = 0.5, l_f = 1.4, b = 0.8: (10 ∓ 0.4) cos 0.1 + 0.9 sin 0.1.
+        let v = wheel_frame_speeds(10.0, 0.2, 0.5, 0.1, 1.4, [0.8, 0.8]);
+        let (s, c) = (0.1f64.sin(), 0.1f64.cos());
+        assert_relative_eq!(v[0], 9.6 * c + 0.9 * s, epsilon = 1e-12);
+        assert_relative_eq!(v[1], 10.4 * c + 0.9 * s, epsilon = 1e-12);
+        assert_eq!([v[2], v[3]], [9.6, 10.4]);
+        assert_eq!(
+            wheel_frame_speeds(10.0, 0.2, 0.5, 0.0, 1.4, [0.8, 0.8]),
+            wheel_centre_speeds(10.0, 0.5, [0.8, 0.8])
+        );
     }
 
     #[test]
