@@ -37,6 +37,16 @@ pub enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Run every scenario of a folder (the seed paper's experiments) and write one
+    /// self-contained HTML report, OUT/index.html, next to each run's output folder.
+    Paper {
+        /// Report folder (replaced if it exists).
+        #[arg(long, default_value = "out/paper")]
+        out: PathBuf,
+        /// Folder of scenario files (*.toml).
+        #[arg(long, default_value = "scenarios/paper")]
+        scenarios: PathBuf,
+    },
     /// Diagnose a recording folder (spec/channels.md: vehicle and motor logs in CSV, Parquet or
     /// MDF4, and meta.toml): diagnosis.json, residual traces and plots, as `simulate` writes them.
     Diagnose {
@@ -93,6 +103,28 @@ pub fn run(cli: Cli) -> Result<()> {
                 );
                 print_events(&report.diagnosis);
                 println!("wrote {}", report.out.display());
+            }
+            Ok(())
+        }
+        Command::Paper { out, scenarios } => {
+            let cfg = crate::paper::PaperConfig::new(&scenarios, &out)?;
+            let quiet = cli.quiet;
+            let report = crate::paper::execute(&cfg, |name| {
+                if !quiet {
+                    println!("running {name}");
+                }
+            })?;
+            if !quiet {
+                for (name, s) in &report.experiments {
+                    println!(
+                        "  {name}: {} faults, {} detected, {} isolated, {} false alarms",
+                        s.faults.len(),
+                        s.detected(),
+                        s.isolated(),
+                        s.false_alarms.len()
+                    );
+                }
+                println!("wrote {}", report.index.display());
             }
             Ok(())
         }

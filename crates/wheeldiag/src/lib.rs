@@ -5,6 +5,8 @@
 //! - [`cli`]: arguments (clap) and dispatch;
 //! - [`simulate`]: `wheeldiag simulate`, with [`collect`] (the run observer writing traces and
 //!   logs), [`figures`] (the PNG plots of a run), [`record`] (logs of spec/channels.md);
+//! - [`paper`]: `wheeldiag paper`, every paper experiment in one HTML report, scored by [`score`]
+//!   (the rules of spec/diagnosis-output.md);
 //! - [`presets_cmd`]: `wheeldiag presets`;
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md);
 //! - [`plot`]: figures on plotters with an embedded font;
@@ -21,9 +23,11 @@ pub mod diagnosis;
 pub mod figures;
 pub mod log;
 pub mod output;
+pub mod paper;
 pub mod plot;
 pub mod presets_cmd;
 pub mod record;
 pub mod replay;
+pub mod score;
 pub mod simulate;
 pub mod table;

@@ -404,3 +404,85 @@ fn bad_logs_give_clear_errors_or_flagged_samples_never_a_panic() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn paper_writes_one_self_contained_page_and_each_runs_folder() {
+    let dir = scratch("paper");
+    let scenarios = dir.join("scenarios");
+    std::fs::create_dir_all(&scenarios).unwrap();
+    write(&scenarios, "short.toml", SHORT);
+    let out = dir.join("report");
+    let o = wheeldiag(&[
+        "paper",
+        "--out",
+        out.to_str().unwrap(),
+        "--scenarios",
+        scenarios.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("short-drive"));
+    assert!(
+        html.contains("<code>sensor.yaw_rate</code>"),
+        "injected fault listed"
+    );
+    assert!(
+        html.contains("src=\"data:image/png;base64,iVBORw0KGgo"),
+        "embedded PNG"
+    );
+    // Table 2's X marks (70 shared with the paper, 3 in the added steering column) and no
+    // reference to a file outside the page.
+    assert!(html.matches("<td class=\"x\">X</td>").count() >= 70);
+    assert!(!html.contains("src=\"http") && !html.contains("<link"));
+    // One verdict badge per injected fault.
+    let badges = [
+        "badge ok\" title",
+        "badge warn\" title",
+        "badge bad\" title",
+    ];
+    assert_eq!(
+        badges
+            .iter()
+            .map(|b| html.matches(b).count())
+            .sum::<usize>(),
+        1
+    );
+    // The run's own folder, as `simulate` writes it.
+    let diag: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("short-drive/diagnosis.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(diag["scenario"], "short-drive");
+    assert!(out.join("short-drive/vehicle.png").is_file());
+
+    // A bad scenario in the folder: fails naming the file, leaves no report and no partial folder.
+    write(
+        &scenarios,
+        "zz-broken.toml",
+        &SHORT
+            .replace("short-drive", "other")
+            .replace("duration = 0.5", "duration = -1.0"),
+    );
+    let out2 = dir.join("report2");
+    let o = wheeldiag(&[
+        "paper",
+        "--out",
+        out2.to_str().unwrap(),
+        "--scenarios",
+        scenarios.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("zz-broken.toml") && err.contains("duration"),
+        "{err}"
+    );
+    assert!(!out2.exists());
+    let mut left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["report", "scenarios"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
