@@ -486,3 +486,63 @@ fn paper_writes_one_self_contained_page_and_each_runs_folder() {
     assert_eq!(left, ["report", "scenarios"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn an_mf4_recording_replays_to_the_live_diagnosis_and_a_corrupt_one_is_named() {
+    let dir = scratch("mf4");
+    let text = SHORT
+        .replace("duration = 0.5", "duration = 0.8")
+        .replace("value = 0.05", "value = 0.2")
+        .replace("end = 0.3", "end = 0.6");
+    let scenario = write(&dir, "s.toml", &text);
+    let live = dir.join("live");
+    let o = wheeldiag(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        live.to_str().unwrap(),
+        "--record",
+        "--format",
+        "mf4",
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = live.join("record");
+    for name in ["vehicle.mf4", "motor_fl.mf4", "motor_rr.mf4"] {
+        let bytes = std::fs::read(rec.join(name)).unwrap();
+        assert_eq!(&bytes[..8], b"MDF     ", "{name}");
+    }
+    let replay = dir.join("replay");
+    let o = wheeldiag(&[
+        "diagnose",
+        rec.to_str().unwrap(),
+        "--out",
+        replay.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(events(&live), events(&replay));
+    assert_eq!(
+        std::fs::read(live.join("trace/residuals.csv")).unwrap(),
+        std::fs::read(replay.join("trace/residuals.csv")).unwrap()
+    );
+
+    // A truncated motor log: the error names the file and the fault.
+    let motor = rec.join("motor_fl.mf4");
+    let bytes = std::fs::read(&motor).unwrap();
+    std::fs::write(&motor, &bytes[..bytes.len() / 2]).unwrap();
+    let o = wheeldiag(&[
+        "diagnose",
+        rec.to_str().unwrap(),
+        "--out",
+        dir.join("bad").to_str().unwrap(),
+        "--no-plots",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("motor_fl.mf4") && err.contains("end of the file"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

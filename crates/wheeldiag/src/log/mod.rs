@@ -4,6 +4,7 @@
 //! writers append row by row.
 
 pub mod csv;
+pub mod mf4;
 
 use std::path::{Path, PathBuf};
 
@@ -115,6 +116,7 @@ pub trait RowSink {
 pub fn open(path: &Path) -> Result<Box<dyn RowSource>, LogError> {
     match Format::of(path) {
         Some(Format::Csv) => Ok(Box::new(csv::CsvSource::open(path)?)),
+        Some(Format::Mf4) => Ok(Box::new(mf4::Mf4Source::open(path)?)),
         Some(f) => Err(LogError::Unsupported {
             path: path.to_path_buf(),
             format: f.extension(),
@@ -130,6 +132,7 @@ pub fn open(path: &Path) -> Result<Box<dyn RowSource>, LogError> {
 pub fn create(path: &Path, columns: &[&str]) -> Result<Box<dyn RowSink>, LogError> {
     match Format::of(path) {
         Some(Format::Csv) => Ok(Box::new(csv::CsvSink::create(path, columns)?)),
+        Some(Format::Mf4) => Ok(Box::new(mf4::Mf4Sink::create(path, columns)?)),
         Some(f) => Err(LogError::Unsupported {
             path: path.to_path_buf(),
             format: f.extension(),
