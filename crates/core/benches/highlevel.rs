@@ -23,9 +23,9 @@ fn main() {
 
 const WARM_UP: usize = 2000;
 const TIMED: usize = 8000;
-/// A fault starts at 1 s, so that its event is confirmed (and the transients of its onset are
-/// over) before the timed part.
-const FAULT_FROM: f64 = 1.0;
+/// A fault starts at 1.3 s, after the diagnoser's start-up (`gate.recovery_time`, 1 s), so that
+/// its event is confirmed (and the transients of its onset are over) before the timed part.
+const FAULT_FROM: f64 = 1.3;
 
 /// The warmed-up diagnoser and the samples it will be stepped through. Checks that the stream
 /// does what the case says: the events in progress after the warm-up are `expect`, and no
@@ -81,7 +81,7 @@ fn fault_free(b: Bencher) {
     run(b, Injected::None, None);
 }
 
-/// The same drive with a front-left wheel-speed offset of 1 km/h from t = 1 s: the fault is
+/// The same drive with a front-left wheel-speed offset of 1 km/h from t = 1.3 s: the fault is
 /// isolated in every step (r1-r4, r9 over threshold) and its event stays confirmed.
 #[divan::bench(sample_count = 200, sample_size = 2000)]
 fn wheel_speed_fault(b: Bencher) {

@@ -7,9 +7,11 @@
 //! over threshold → isolation ([`crate::isolation::matching`]) → one debounce slot per matrix
 //! column plus one for `unknown` ([`crate::isolation::debounce`]).
 //!
-//! A confirmed fault whose column still contains every residual over threshold stays the
-//! decision (hysteresis), so that the decaying tail of its residuals is not taken for a fault
-//! with a smaller column. Reports to the slots: the isolated column's slot gets PreFailed; a column among the
+//! A confirmed fault whose column still contains every residual over threshold, and which has
+//! seen each of them over threshold while it was the decision, stays the decision
+//! (hysteresis), so that the decaying tail of its residuals is not taken for a fault with a
+//! smaller column; a residual it never raised, or a pattern that grows into exactly another
+//! full column, starts a new isolation (sequential faults, as in the paper's figure 6). Reports to the slots: the isolated column's slot gets PreFailed; a column among the
 //! candidates of an `unknown` decision is not judged (NotEvaluable) while the `unknown` slot gets
 //! PreFailed; every other column gets PrePassed if all of its residuals are evaluable, and
 //! NotEvaluable otherwise, so a dropout or the speed gate holds a confirmed fault instead of
@@ -94,11 +96,19 @@ pub struct HighLevelDiagnoser {
     seen: [u16; SLOTS],
     /// Bumped whenever `seen` of a failed slot changes (part of the decision cache key).
     seen_version: u32,
+    /// `over` of the last step.
+    last_over: u16,
+    /// The full column the pattern grew into, while the pattern is still it (0 otherwise).
+    fresh: u16,
     /// The isolation decision of the last step and what it was computed from
-    /// (`over`, `evaluable`, `failed`, `seen_version`); the decision is a function of those.
-    decided: Option<((u16, u16, u16, u32), Isolation)>,
+    /// (`over`, `evaluable`, `failed`, `seen_version`, `fresh`); the decision is a function of
+    /// those.
+    decided: Option<(DecisionKey, Isolation)>,
     out: HighLevelOutput,
 }
+
+/// What a decision is computed from: `over`, `evaluable`, `failed`, `seen_version`, `fresh`.
+type DecisionKey = (u16, u16, u16, u32, u16);
 
 /// Every slot's bit.
 const ALL_SLOTS: u16 = (1 << SLOTS) - 1;
@@ -139,6 +149,8 @@ impl HighLevelDiagnoser {
             failed: 0,
             seen: [0; SLOTS],
             seen_version: 0,
+            last_over: 0,
+            fresh: 0,
             settled: ALL_SLOTS,
             decided: None,
             out: HighLevelOutput {
@@ -217,11 +229,27 @@ impl HighLevelDiagnoser {
         over &= evaluable;
         out.over = over;
 
-        let key = (over, evaluable, self.failed, self.seen_version);
+        // `fresh`: the pattern grew (a residual came over threshold) into exactly a full
+        // column; kept while the pattern stays that column.
+        if over != self.fresh {
+            let grew = over & !self.last_over != 0;
+            self.fresh = if grew
+                && TABLE2
+                    .columns
+                    .iter()
+                    .any(|c| *c == over && c & evaluable == *c)
+            {
+                over
+            } else {
+                0
+            };
+        }
+        self.last_over = over;
+        let key = (over, evaluable, self.failed, self.seen_version, self.fresh);
         let decision = match self.decided {
             Some((k, d)) if k == key => d,
             _ => {
-                let d = decide(over, evaluable, self.failed, &self.seen);
+                let d = decide(over, evaluable, self.failed, &self.seen, self.fresh);
                 self.decided = Some((key, d));
                 d
             }
@@ -302,13 +330,15 @@ impl HighLevelDiagnoser {
 
 /// The isolation decision for the residuals `over` threshold among the `evaluable` ones, with
 /// the slots `failed` holding an event and the residuals `seen` over threshold while each was
-/// the decision: [`isolate`] by Table 2, then the hysteresis of the module doc.
-fn decide(over: u16, evaluable: u16, failed: u16, seen: &[u16; SLOTS]) -> Isolation {
+/// the decision, and `fresh` the full column the pattern last grew into: [`isolate`] by
+/// Table 2, then the hysteresis of the module doc.
+fn decide(over: u16, evaluable: u16, failed: u16, seen: &[u16; SLOTS], fresh: u16) -> Isolation {
     let mut decision = isolate(&TABLE2, over, evaluable);
-    // A pattern that is exactly one full column (every residual of it evaluable and over
-    // threshold, nothing else) is a new fault, not a tail.
-    let exact = matches!(decision, Isolation::Isolated { column, .. }
-        if TABLE2.columns.get(usize::from(column)).is_some_and(|c| *c == over && c & evaluable == *c));
+    // A pattern that grew into exactly one full column (every residual of it evaluable and
+    // over threshold, nothing else) is a new fault, not a tail: `fresh` is that column's mask
+    // while the pattern stays it (a pattern that shrank into a column, e.g. a wheel-speed
+    // fault's r1-r4 + r_{8+i} into the torque column r_i + r_{8+i}, stays a tail).
+    let exact = fresh != 0 && over == fresh;
     // Hysteresis: a confirmed fault whose column still contains every residual over
     // threshold, and which has seen each of them over threshold while it was the decision,
     // keeps explaining them, so the decaying tail of its residuals (a subset of its column)

@@ -198,6 +198,11 @@ struct Derived {
     inv_r_m: f64,
     /// Lateral force of one front wheel per m/s² of lateral acceleration, `m l_r / (2 l)`, kg.
     front_lateral: f64,
+    /// `m l_f / (l C_αr)`: rear slip angle per m/s² of lateral acceleration, s²/m.
+    rear_lateral: f64,
+    /// `m l_r / (l C_f)` with the front tires' own axle stiffness
+    /// `C_f = C_αf / (1 − C_αf e / 2)`: front tire slip angle per m/s², s²/m.
+    front_tire_lateral: f64,
 }
 
 impl Derived {
@@ -210,6 +215,16 @@ impl Derived {
             inv_wheelbase: 1.0 / p.wheelbase(),
             inv_r_m: 1.0 / (p.r_eff * p.mass),
             front_lateral: 0.5 * p.mass * p.lr / p.wheelbase(),
+            rear_lateral: p.mass * p.lf / (p.wheelbase() * p.c_alpha_r),
+            front_tire_lateral: {
+                let soft = 1.0 - 0.5 * p.c_alpha_f * p.compliance_steer_f;
+                let c_f = if soft > 0.1 {
+                    p.c_alpha_f / soft
+                } else {
+                    p.c_alpha_f * 10.0
+                };
+                p.mass * p.lr / (p.wheelbase() * c_f)
+            },
         }
     }
 }
@@ -239,8 +254,6 @@ pub struct ResidualGenerator {
     straight_holdoff: u32,
     /// `ψ̇_est` of the previous step, rad/s.
     last_yaw_est: f64,
-    /// `v_y,est` of the previous step, m/s (front wheel-frame speeds).
-    last_vy_est: f64,
 }
 
 impl ResidualGenerator {
@@ -261,7 +274,6 @@ impl ResidualGenerator {
             // is waited for all the same: the filters' start-up transient is not an offset.
             straight_for: holdoff_samples(0.5 * s.straight_holdoff, dt),
             last_yaw_est: 0.0,
-            last_vy_est: 0.0,
             d: Derived::new(&p),
             p,
             s,
@@ -290,7 +302,7 @@ impl ResidualGenerator {
         let slip_ok = usable & ch::VX != 0 && x.vx >= slip_gate;
 
         // Filtered inputs (see `wheel`), slips (eq. 6), loads (eq. 8), tanh terms of eq. (4).
-        let f = self.wheel.update(x, self.last_vy_est);
+        let f = self.wheel.update(x);
         // Straight ahead: the offsets are learnt only with the wheels (nearly) straight, before
         // any steering transient can reach the yaw rate or the accelerations.
         // The steering must have been straight for the hold-off time (the yaw and roll
@@ -306,17 +318,19 @@ impl ResidualGenerator {
         let offset = self
             .yaw_offset
             .update(f.yaw_rate, self.last_yaw_est, yaw_ok);
-        // Front wheel angle: the measured steering angle less the compliance steer of the
-        // front lateral force per wheel, `m a_y l_r / (2 l)` in quasi-steady cornering.
-        let wheel_steer = f.steer - p.compliance_steer_f * d.front_lateral * f.ay;
-        let vc = wheel_frame_speeds(
-            f.vx,
-            f.vy,
-            f.yaw_rate - offset,
-            wheel_steer,
-            p.lf,
-            d.half_tracks,
-        );
+        // Front wheels' angle to the body and the lateral speed, for the front wheel-frame
+        // speeds, from the measured yaw rate and lateral acceleration by the steady axle
+        // balances (not from the steering sensor, so that δ stays out of r1-r4, r9-r12 as in
+        // Table 2): rear slip angle `α_r = m a_y l_f / (l C_αr)`, `v_y = l_r ψ̇ − v_x α_r`;
+        // front wheel angle = direction of the front axle's velocity `l ψ̇ / v_x − α_r` plus
+        // the front tires' slip angle `m a_y l_r / (l C_f)` (the tires' own stiffness, the
+        // compliance steer taken out of the effective `C_αf`).
+        let yaw = f.yaw_rate - offset;
+        let alpha_r = d.rear_lateral * f.ay;
+        let v_div = if f.vx > slip_gate { f.vx } else { slip_gate };
+        let wheel_steer = p.wheelbase() * yaw / v_div - alpha_r + d.front_tire_lateral * f.ay;
+        let vy = p.lr * yaw - f.vx * alpha_r;
+        let vc = wheel_frame_speeds(f.vx, vy, yaw, wheel_steer, p.lf, d.half_tracks);
         let kappa = longitudinal_slips(p.r_eff, &f.omega, &vc, slip_gate);
         // r6 = a_x − v̇_x (+ ψ̇ v_y) while driving straight is the accelerometer's offset.
         let ax_ok = yaw_ok && x.valid & ch::AX != 0;
@@ -419,7 +433,6 @@ impl ResidualGenerator {
         out.vy_est = lat.vy_est;
         out.yaw_rate_est = lat.yaw_rate_est;
         self.last_yaw_est = lat.yaw_rate_est;
-        self.last_vy_est = lat.vy_est;
         self.last_r6 = lat.r6;
         out.yaw_offset = offset;
         out.speed_ok = speed_ok;

@@ -28,8 +28,8 @@
 use super::inputs::ConditionedInputs;
 use crate::math::filter::LowPassBank;
 
-/// Lanes of the input filter: ω FL..RR, T FL..RR, v_x, ψ̇, a_x, a_y, δ, v_y,est.
-const LANES: usize = 14;
+/// Lanes of the input filter: ω FL..RR, T FL..RR, v_x, ψ̇, a_x, a_y, δ.
+const LANES: usize = 13;
 
 /// The measured inputs of the wheel residuals and of the `k_x` regression, all through one
 /// low-pass `LP_T`, and the filtered wheel accelerations.
@@ -49,8 +49,6 @@ pub struct FilteredInputs {
     pub ay: f64,
     /// `LP{δ}`, rad.
     pub steer: f64,
-    /// `LP{v_y,est}`, m/s.
-    pub vy: f64,
     /// `Δ LP{ω} / Δt` FL..RR: the filtered derivative `s / (T s + 1)` of ω, rad/s².
     pub omega_dot: [f64; 4],
 }
@@ -73,30 +71,15 @@ impl WheelFilter {
         }
     }
 
-    /// Filters one conditioned (finite) sample and the bicycle model's `v_y,est` (m/s).
+    /// Filters one conditioned (finite) sample.
     #[inline]
-    pub fn update(&mut self, x: &ConditionedInputs, vy_est: f64) -> FilteredInputs {
+    pub fn update(&mut self, x: &ConditionedInputs) -> FilteredInputs {
         let [o0, o1, o2, o3] = x.omega;
         let [t0, t1, t2, t3] = x.torque;
         let y = self.lp.update(&[
-            o0, o1, o2, o3, t0, t1, t2, t3, x.vx, x.yaw_rate, x.ax, x.ay, x.steer, vy_est,
+            o0, o1, o2, o3, t0, t1, t2, t3, x.vx, x.yaw_rate, x.ax, x.ay, x.steer,
         ]);
-        let [
-            w0,
-            w1,
-            w2,
-            w3,
-            q0,
-            q1,
-            q2,
-            q3,
-            vx,
-            yaw_rate,
-            ax,
-            ay,
-            steer,
-            vy,
-        ] = y;
+        let [w0, w1, w2, w3, q0, q1, q2, q3, vx, yaw_rate, ax, ay, steer] = y;
         let omega = [w0, w1, w2, w3];
         let prev = self.prev_omega.unwrap_or(omega);
         self.prev_omega = Some(omega);
@@ -110,7 +93,6 @@ impl WheelFilter {
             ax,
             ay,
             steer,
-            vy,
             omega_dot: [(w0 - p0) * k, (w1 - p1) * k, (w2 - p2) * k, (w3 - p3) * k],
         }
     }

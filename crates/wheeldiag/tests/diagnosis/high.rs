@@ -1,1 +1,464 @@
-//! Section 2: high-level residuals against the simulator.
+//! Section 2: high-level residuals against the simulator (issue 3).
+//!
+//! - fault-free: the paper's drives without their faults and drives beyond the paper (cruise,
+//!   acceleration, regenerative braking to standstill, steering, low friction, standstill start),
+//!   several seeds, raise no event; residuals stay finite at standstill;
+//! - the paper's faults (figures 5 and 6, both throttles) are detected and isolated to their
+//!   exact target by the scoring rule of `spec/diagnosis-output.md`, with the delay bounded;
+//! - every diagnosed target injected alone, in a manoeuvre that excites it, raises the residuals
+//!   of its Table 2 column (as the diagnoser holds it) and no other;
+//! - the online `k_x` (eq. 13) converges to the value the plant's Magic Formula implies.
+//!
+//! The residual trace (`residuals.csv` columns, kept in memory) is read from
+//! `MemoryRun.collector.diagnosis`. The scenarios start at 2 s at the earliest: the diagnoser
+//! evaluates its residuals from `gate.recovery_time` (1 s) on.
+
+use crate::common::{answer, assert_no_events, diagnose, repo_scenario, run};
+use wheeldiag::simulate::MemoryRun;
+use wheeldiag_core::highlevel::{HighLevelConfig, HighLevelDiagnoser};
+use wheeldiag_core::id::{FaultTarget, MotorId, Wheel};
+use wheeldiag_core::isolation::matrix::TABLE2;
+use wheeldiag_core::residual::NAMES;
+use wheeldiag_core::vehicle::VehicleModelParams;
+
+/// A scenario text: `name`, `duration` (s), `seed`, then TOML tables.
+fn drive(name: &str, duration: f64, seed: u64, body: &str) -> String {
+    format!("name = \"{name}\"\nduration = {duration}\nseed = {seed}\n{body}\n")
+}
+
+/// A repository scenario without its `[[fault]]` tables, renamed.
+fn without_faults(path: &str) -> String {
+    let text = repo_scenario(path);
+    let head = text.split("[[fault]]").next().unwrap_or_default();
+    head.replacen("name = \"", "name = \"nofault-", 1)
+}
+
+/// Column `name` of the high-level trace of a run.
+fn column<'a>(r: &'a MemoryRun, name: &str) -> &'a [f64] {
+    let trace = r
+        .collector
+        .diagnosis
+        .as_ref()
+        .and_then(|d| d.high_trace())
+        .expect("vehicle run has a high-level trace");
+    trace.column(name)
+}
+
+/// Residual mask as names.
+fn names(mask: u16) -> Vec<&'static str> {
+    NAMES
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| mask & (1 << j) != 0)
+        .map(|(_, n)| *n)
+        .collect()
+}
+
+/// Largest `|r_j| / th_j` over the evaluable samples of a run, per residual.
+fn margins(r: &MemoryRun) -> [f64; 12] {
+    let eval = column(r, "evaluable");
+    let mut m = [0.0f64; 12];
+    for (j, mj) in m.iter_mut().enumerate() {
+        let rs = column(r, NAMES[j]);
+        let th = column(r, &format!("th{}", j + 1));
+        for ((x, t), e) in rs.iter().zip(th).zip(eval) {
+            assert!(x.is_finite() && t.is_finite(), "r{} not finite", j + 1);
+            if (*e as u16) & (1 << j) != 0 {
+                *mj = mj.max(x.abs() / t);
+            }
+        }
+    }
+    m
+}
+
+/// Union of the residuals over threshold for `t` in `[from, to]`.
+fn over_between(r: &MemoryRun, from: f64, to: f64) -> u16 {
+    column(r, "t")
+        .iter()
+        .zip(column(r, "over"))
+        .filter(|(t, _)| (from..=to).contains(*t))
+        .fold(0u16, |m, (_, o)| m | *o as u16)
+}
+
+/// Fault-free drives beyond the paper, at seed `seed`. Speeds in m/s, steering in rad at the
+/// wheels (a_y up to about 4 m/s²).
+fn fault_free_drives(seed: u64) -> Vec<String> {
+    let d = |name: &str, duration: f64, body: &str| {
+        drive(&format!("{name}-s{seed}"), duration, seed, body)
+    };
+    vec![
+        d(
+            "cruise-30",
+            5.0,
+            "[initial]\nvx = 8.333\n[driver]\nspeed = 8.333",
+        ),
+        d(
+            "cruise-80",
+            5.0,
+            "[initial]\nvx = 22.22\n[driver]\nspeed = 22.22",
+        ),
+        // 108 km/h: see `cruise_at_130_is_beyond_the_plant` below.
+        d(
+            "cruise-108",
+            5.0,
+            "[initial]\nvx = 30.0\n[driver]\nspeed = 30.0",
+        ),
+        d(
+            "accel-03",
+            5.0,
+            "[initial]\nvx = 5.5556\n[driver]\nthrottle = 0.3",
+        ),
+        d(
+            "accel-08",
+            5.0,
+            "[initial]\nvx = 8.0\n[driver]\nthrottle = 0.8",
+        ),
+        d(
+            "regen-stop",
+            8.0,
+            "[initial]\nvx = 16.67\n[driver]\nthrottle = -0.5",
+        ),
+        d(
+            "sine-60",
+            6.0,
+            "[initial]\nvx = 16.67\n[driver]\nspeed = 16.67\n\
+             steer = { sine = { amplitude = 0.04, frequency = 0.5, start = 1.0 } }",
+        ),
+        d(
+            "step-80",
+            5.0,
+            "[initial]\nvx = 22.22\n[driver]\nspeed = 22.22\n\
+             steer = [[0.0, 0.0], [1.0, 0.0], [1.2, 0.03]]",
+        ),
+        d(
+            "lane-change-80",
+            6.0,
+            "[initial]\nvx = 22.22\n[driver]\nspeed = 22.22\n\
+             steer = [[0.0, 0.0], [1.0, 0.0], [1.6, 0.03], [2.8, -0.03], [3.4, 0.0]]",
+        ),
+        d(
+            "mu-03",
+            5.0,
+            "[road]\nmu = 0.3\n[initial]\nvx = 5.5556\n[driver]\nthrottle = 0.2",
+        ),
+        d(
+            "mu-06",
+            5.0,
+            "[road]\nmu = 0.6\n[initial]\nvx = 5.5556\n[driver]\nthrottle = 0.5",
+        ),
+        d(
+            "mu-10",
+            5.0,
+            "[road]\nmu = 1.0\n[initial]\nvx = 16.67\n[driver]\nthrottle = 0.5",
+        ),
+        d(
+            "standstill-start",
+            8.0,
+            "[driver]\nthrottle = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.5]]",
+        ),
+    ]
+}
+
+fn check_fault_free(texts: &[String]) -> [f64; 12] {
+    let mut worst = [0.0f64; 12];
+    for text in texts {
+        let r = run(text);
+        assert_no_events(&r.diagnosis);
+        let m = margins(&r);
+        println!("{:<28} max |r|/th {:.2?}", r.diagnosis.scenario, m);
+        for (w, x) in worst.iter_mut().zip(m) {
+            *w = w.max(x);
+        }
+    }
+    println!("worst max |r|/th {worst:.2?}");
+    worst
+}
+
+#[test]
+fn the_paper_drives_without_their_faults_raise_no_event() {
+    let texts: Vec<String> = [
+        "scenarios/paper/fig5-throttle-0.2.toml",
+        "scenarios/paper/fig5-throttle-0.5.toml",
+        "scenarios/paper/fig6-throttle-0.2.toml",
+        "scenarios/paper/fig6-throttle-0.5.toml",
+    ]
+    .iter()
+    .map(|p| without_faults(p))
+    .collect();
+    check_fault_free(&texts);
+}
+
+#[test]
+fn fault_free_drives_beyond_the_paper_raise_no_event_seed_1() {
+    check_fault_free(&fault_free_drives(1));
+}
+
+#[test]
+fn fault_free_drives_beyond_the_paper_raise_no_event_seed_23() {
+    // Seed 23 draws a large accelerometer offset: the online k_x relies on its compensation.
+    check_fault_free(&fault_free_drives(23));
+}
+
+#[test]
+fn residuals_are_finite_and_not_evaluated_at_standstill() {
+    let r = run(&drive("parked", 2.0, 5, "[driver]\nthrottle = 0.0"));
+    assert_no_events(&r.diagnosis);
+    margins(&r); // asserts finiteness of every residual and threshold
+    let slip = wheeldiag_core::residual::R1_R4 | wheeldiag_core::residual::R9_R12;
+    assert!(
+        column(&r, "evaluable")
+            .iter()
+            .all(|e| (*e as u16) & slip == 0)
+    );
+}
+
+/// A plant limitation found while testing, kept visible: at 130 km/h straight ahead the
+/// plant's front tires build up a slip angle without any steering, so its true lateral
+/// acceleration is a steady ~2.5 m/s² while yaw rate and lateral speed stay ~0 (not a
+/// consistent motion). The diagnoser then reports `sensor.ay` correctly for the signal it sees.
+/// The test pins the threshold speed so that it fails once the plant is fixed, and the
+/// 130 km/h cruise joins the fault-free suite then.
+#[test]
+fn cruise_at_130_is_beyond_the_plant() {
+    let r = run(&drive(
+        "cruise-130",
+        3.0,
+        1,
+        "[initial]\nvx = 36.11\n[driver]\nspeed = 36.11",
+    ));
+    let ay = r.collector.vehicle.as_ref().unwrap().column("ay");
+    let late = ay
+        .iter()
+        .skip(ay.len() / 2)
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    assert!(
+        late > 1.0,
+        "plant fixed (|a_y| = {late}): move 130 km/h into the suite"
+    );
+}
+
+/// The first event answering a fault in `[start, end + 0.5]`; asserts that it names `target`
+/// and returns the delay.
+fn isolated(text: &str, target: &str, start: f64, end: f64) -> f64 {
+    let d = diagnose(text);
+    let e = answer(&d, start, end)
+        .unwrap_or_else(|| panic!("{}: {target} not detected: {:#?}", d.scenario, d.events));
+    assert_eq!(e.fault, target, "{}: {:#?}", d.scenario, d.events);
+    let delay = e.detected_at - start;
+    println!("{}: {target} after {delay:.3} s", d.scenario);
+    delay
+}
+
+#[test]
+fn fig5_rear_right_torque_loss_is_isolated_at_both_throttles() {
+    for path in [
+        "scenarios/paper/fig5-throttle-0.2.toml",
+        "scenarios/paper/fig5-throttle-0.5.toml",
+    ] {
+        let text = repo_scenario(path);
+        let d = diagnose(&text);
+        let delay = isolated(&text, "motor.rr.torque", 5.0, 7.0);
+        // 15-36 N·m at the wheel against a ~5-10 rad/s² threshold through a 0.2 s filter and
+        // the 0.2 s debounce.
+        assert!(delay < 0.6, "{path}: {delay}");
+        // Nothing outside the fault window (+1 s).
+        assert!(
+            d.events
+                .iter()
+                .all(|e| (5.0..=8.0).contains(&e.detected_at)),
+            "{:#?}",
+            d.events
+        );
+    }
+}
+
+#[test]
+fn fig6_sensor_faults_are_isolated_at_both_throttles() {
+    for path in [
+        "scenarios/paper/fig6-throttle-0.2.toml",
+        "scenarios/paper/fig6-throttle-0.5.toml",
+    ] {
+        let text = repo_scenario(path);
+        for (target, start, end) in [
+            ("sensor.yaw_rate", 1.0, 1.5),
+            ("sensor.ax", 2.0, 2.5),
+            ("sensor.ay", 3.0, 3.5),
+            ("sensor.wheel_speed.fl", 4.0, 4.5),
+        ] {
+            let delay = isolated(&text, target, start, end);
+            assert!(delay < 0.45, "{path} {target}: {delay}");
+        }
+    }
+}
+
+/// One target injected alone from 2 s to 3 s in `manoeuvre`; returns the residuals over
+/// threshold from 2.1 s to 3.0 s and prints them against the column.
+fn signature(name: &str, manoeuvre: &str, target: &str, kind: &str, value: f64) -> u16 {
+    let text = drive(
+        name,
+        3.2,
+        1,
+        &format!(
+            "{manoeuvre}\n[[fault]]\ntarget = \"{target}\"\nkind = \"{kind}\"\nvalue = {value}\n\
+             start = 2.0\nend = 3.0"
+        ),
+    );
+    let r = run(&text);
+    let before = over_between(&r, 0.0, 1.99);
+    assert_eq!(
+        before,
+        0,
+        "{name}: over before the fault: {:?}",
+        names(before)
+    );
+    over_between(&r, 2.1, 3.0)
+}
+
+fn column_of(target: FaultTarget) -> u16 {
+    let c = TABLE2
+        .targets
+        .iter()
+        .position(|t| *t == target)
+        .expect("a target of the matrix");
+    TABLE2.columns[c]
+}
+
+/// Straight at 30 km/h under throttle 0.3: excites every slip-based residual.
+const STRAIGHT: &str = "[initial]\nvx = 8.333\n[driver]\nthrottle = 0.3";
+/// Straight at 20 km/h under throttle 0.2: the paper's manoeuvre.
+const PAPER: &str = "[initial]\nvx = 5.5556\n[driver]\nthrottle = 0.2";
+/// Straight at 60 km/h under cruise control.
+const CRUISE_60: &str = "[initial]\nvx = 16.67\n[driver]\nspeed = 16.67";
+
+#[test]
+fn each_target_alone_raises_its_table_2_column() {
+    let full = [
+        // a_x offset of g: k_x (eq. 13 numerator) moves r1-r4, the loads (eq. 8) r9-r12.
+        (FaultTarget::Ax, STRAIGHT, "offset", 9.8),
+        // a_y offset of g while driving straight: a large lateral load shift (eq. 8).
+        (FaultTarget::Ay, STRAIGHT, "offset", 9.8),
+        (FaultTarget::VxGps, STRAIGHT, "offset", 1.0),
+    ];
+    for (target, manoeuvre, kind, value) in full {
+        let name = target.to_string().replace(['.', '_'], "-");
+        let seen = signature(&name, manoeuvre, &target.to_string(), kind, value);
+        let col = column_of(target);
+        println!("{target}: over {:?}, column {:?}", names(seen), names(col));
+        assert_eq!(seen, col, "{target}: over {:?}", names(seen));
+    }
+    for w in Wheel::ALL {
+        let ws = FaultTarget::WheelSpeed(w);
+        // +1 km/h at the paper's 20 km/h: the slip of wheel w jumps by ~5 %.
+        let seen = signature(&format!("ws-{w}"), PAPER, &ws.to_string(), "offset", 0.8763);
+        assert_eq!(seen, column_of(ws), "{ws}: over {:?}", names(seen));
+        // Half the torque of wheel w at throttle 0.3.
+        let tq = FaultTarget::MotorTorque(MotorId::Wheel(w));
+        let seen = signature(&format!("tq-{w}"), STRAIGHT, &tq.to_string(), "gain", 0.5);
+        assert_eq!(seen, column_of(tq), "{tq}: over {:?}", names(seen));
+    }
+}
+
+#[test]
+fn partially_excited_columns_raise_a_subset_with_their_key_residuals() {
+    use wheeldiag_core::residual::bit;
+    // (target, manoeuvre, kind, value, residuals that must fire, why the rest cannot).
+    let cases = [
+        // ψ̇ enters r6 only as ψ̇ v_y,est, and v_y,est is ~0 straight ahead (and below 0.5 m/s
+        // in any turn of the suite): 0.05 rad/s times it stays far below r6's threshold. At
+        // 30 km/h r7 sees ψ̇ v_x = 0.42 m/s² (at the paper's 20 km/h, 0.28, under its 0.3).
+        (
+            FaultTarget::YawRate,
+            STRAIGHT,
+            "offset",
+            0.05,
+            column_of(FaultTarget::YawRate) & !bit(6),
+        ),
+        // v_x + 0.5 m/s straight ahead: the slips, r6 (the step in v̇_x) and r8 fire; r5, r7
+        // see v_x only through the bicycle model's speed, which does nothing while δ = 0.
+        (
+            FaultTarget::Vx,
+            STRAIGHT,
+            "offset",
+            0.5,
+            column_of(FaultTarget::Vx) & !(bit(5) | bit(7)),
+        ),
+        // δ + 0.02 rad at 60 km/h straight: the bicycle model predicts a turn the yaw-rate
+        // sensor does not see (r5). r6 needs ψ̇ v_y,est and r7 compares a_y with
+        // v̇_y,est + ψ̇ v_x, both with the measured ψ̇ ~ 0: only the onset transient of
+        // v̇_y,est reaches r7, before the window.
+        (FaultTarget::Steer, CRUISE_60, "offset", 0.02, bit(5)),
+    ];
+    for (target, manoeuvre, kind, value, must) in cases {
+        let name = target.to_string().replace(['.', '_'], "-");
+        let seen = signature(&name, manoeuvre, &target.to_string(), kind, value);
+        let col = column_of(target);
+        println!("{target}: over {:?}, column {:?}", names(seen), names(col));
+        assert_eq!(
+            seen & !col,
+            0,
+            "{target}: outside its column: {:?}",
+            names(seen)
+        );
+        assert_eq!(
+            seen & must,
+            must,
+            "{target}: missing {:?}",
+            names(must & !seen)
+        );
+    }
+}
+
+#[test]
+fn online_kx_converges_to_what_the_magic_formula_implies() {
+    // Throttle 0.5 from 20 km/h: slips ~0.3 %, well inside the linear range (the Magic
+    // Formula's slope falls by less than 1 % there).
+    let r = run(&drive(
+        "kx-linear",
+        4.0,
+        3,
+        PAPER.replace("0.2", "0.5").as_str(),
+    ));
+    let kx = column(&r, "kx");
+    let vehicle = r.collector.vehicle.as_ref().unwrap();
+    let v = wheeldiag_sim::preset::load::<wheeldiag_sim::vehicle::VehicleParams>(
+        wheeldiag_sim::preset::PresetKind::Vehicle,
+        "e-class-sedan",
+    )
+    .unwrap();
+    let tire = v.tire();
+    let eps = wheeldiag_sim::nominal::longitudinal_fit(&v).eps;
+    // Eq. (12) in the linear range: m a_x = k_x ε Σ F_z,i κ_i, while the plant gives
+    // Σ K_x(F_z,i) κ_i: k_x = Σ K_i κ_i / (ε Σ F_z,i κ_i), averaged over the last second.
+    let n = kx.len();
+    let (mut num, mut den) = (0.0, 0.0);
+    for k in n - 1000..n {
+        for w in ["fl", "fr", "rl", "rr"] {
+            let fz = vehicle.column(&format!("fz_{w}"))[k];
+            let kappa = vehicle.column(&format!("kappa_{w}"))[k];
+            num += tire.slip_stiffness(fz) * kappa;
+            den += eps * fz * kappa;
+        }
+    }
+    let implied = num / den;
+    let estimate = kx[n - 1000..].iter().sum::<f64>() / 1000.0;
+    let nominal = wheeldiag_sim::nominal::longitudinal_fit(&v).k;
+    println!("k_x: estimate {estimate:.4}, implied {implied:.4}, nominal fit {nominal:.4}");
+    // 2 %: the slip noise left after the 0.2 s filter (~3 % of the slip per wheel, averaging
+    // over four wheels and the 0.3 s memory) and the accelerometer offset left after its
+    // compensation (~0.01 m/s² of ~0.65 m/s²).
+    assert!(
+        (estimate / implied - 1.0).abs() < 0.02,
+        "{estimate} vs {implied}"
+    );
+}
+
+#[test]
+fn the_matrix_of_the_diagnoser_is_table_2() {
+    let d = HighLevelDiagnoser::new(
+        VehicleModelParams::default(),
+        HighLevelConfig::default(),
+        1e-3,
+    )
+    .unwrap();
+    assert_eq!(*d.matrix(), TABLE2);
+}
