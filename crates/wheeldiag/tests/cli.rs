@@ -546,3 +546,103 @@ fn an_mf4_recording_replays_to_the_live_diagnosis_and_a_corrupt_one_is_named() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Simulates `text` with `--record --format FORMAT`, then diagnoses the recording; returns
+/// (scratch folder, live run, replay).
+#[cfg_attr(not(feature = "parquet"), allow(dead_code))]
+fn record_as_and_replay(name: &str, text: &str, format: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let scenario = write(&dir, "s.toml", text);
+    let live = dir.join("live");
+    let o = wheeldiag(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        live.to_str().unwrap(),
+        "--record",
+        "--format",
+        format,
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let replay = dir.join("replay");
+    let o = wheeldiag(&[
+        "diagnose",
+        live.join("record").to_str().unwrap(),
+        "--out",
+        replay.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (dir, live, replay)
+}
+
+#[cfg(feature = "parquet")]
+#[test]
+fn a_parquet_recording_replays_to_the_live_diagnosis_and_a_truncated_one_is_named() {
+    let text = SHORT
+        .replace("duration = 0.5", "duration = 1.5")
+        .replace("value = 0.05", "value = 0.2")
+        .replace("end = 0.3", "end = 1.0");
+    let (dir, live, replay) = record_as_and_replay("parquet", &text, "parquet");
+    let rec = live.join("record");
+    for name in ["vehicle", "motor_fl", "motor_fr", "motor_rl", "motor_rr"] {
+        let bytes = std::fs::read(rec.join(format!("{name}.parquet"))).unwrap();
+        assert!(
+            bytes.starts_with(b"PAR1") && bytes.ends_with(b"PAR1"),
+            "{name}"
+        );
+        assert!(!rec.join(format!("{name}.csv")).exists());
+    }
+    let live_events = events(&live);
+    assert!(!live_events.as_array().unwrap().is_empty(), "{live_events}");
+    assert_eq!(live_events, events(&replay));
+    assert_eq!(
+        std::fs::read(live.join("trace/residuals.csv")).unwrap(),
+        std::fs::read(replay.join("trace/residuals.csv")).unwrap()
+    );
+
+    // A truncated motor log: an error naming the file, not a panic.
+    let motor = rec.join("motor_rl.parquet");
+    let bytes = std::fs::read(&motor).unwrap();
+    std::fs::write(&motor, &bytes[..bytes.len() / 2]).unwrap();
+    let o = wheeldiag(&[
+        "diagnose",
+        rec.to_str().unwrap(),
+        "--out",
+        dir.join("bad").to_str().unwrap(),
+        "--no-plots",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && o.status.code().is_some());
+    assert!(
+        err.contains("motor_rl.parquet") && err.contains("Parquet") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert!(!dir.join("bad").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[cfg(not(feature = "parquet"))]
+#[test]
+fn without_the_parquet_feature_a_parquet_recording_is_refused_by_name() {
+    let dir = scratch("no-parquet");
+    let scenario = write(&dir, "s.toml", SHORT);
+    let o = wheeldiag(&[
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.join("live").to_str().unwrap(),
+        "--record",
+        "--format",
+        "parquet",
+        "--no-plots",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("vehicle.parquet"),
+        "{err}"
+    );
+    assert!(err.contains("not available in this build"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

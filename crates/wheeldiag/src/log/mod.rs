@@ -5,6 +5,8 @@
 
 pub mod csv;
 pub mod mf4;
+#[cfg(feature = "parquet")]
+pub mod parquet;
 
 use std::path::{Path, PathBuf};
 
@@ -117,6 +119,9 @@ pub fn open(path: &Path) -> Result<Box<dyn RowSource>, LogError> {
     match Format::of(path) {
         Some(Format::Csv) => Ok(Box::new(csv::CsvSource::open(path)?)),
         Some(Format::Mf4) => Ok(Box::new(mf4::Mf4Source::open(path)?)),
+        #[cfg(feature = "parquet")]
+        Some(Format::Parquet) => Ok(Box::new(parquet::ParquetSource::open(path)?)),
+        #[allow(unreachable_patterns)]
         Some(f) => Err(LogError::Unsupported {
             path: path.to_path_buf(),
             format: f.extension(),
@@ -133,6 +138,9 @@ pub fn create(path: &Path, columns: &[&str]) -> Result<Box<dyn RowSink>, LogErro
     match Format::of(path) {
         Some(Format::Csv) => Ok(Box::new(csv::CsvSink::create(path, columns)?)),
         Some(Format::Mf4) => Ok(Box::new(mf4::Mf4Sink::create(path, columns)?)),
+        #[cfg(feature = "parquet")]
+        Some(Format::Parquet) => Ok(Box::new(parquet::ParquetSink::create(path, columns)?)),
+        #[allow(unreachable_patterns)]
         Some(f) => Err(LogError::Unsupported {
             path: path.to_path_buf(),
             format: f.extension(),
