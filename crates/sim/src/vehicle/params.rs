@@ -138,6 +138,11 @@ pub struct VehicleParams {
     pub tire_damping_long: f64,
     /// Lateral carcass damping, in parallel with the carcass spring `K_y/σ_α` (N·s/m).
     pub tire_damping_lat: f64,
+    /// Speed `V_low` above which both carcass dampings are switched off (m/s). They fade as
+    /// `½ (1 + cos(π |V_cx| / V_low))`, MF-Tyre's low-speed damping (Pacejka 3rd ed. sec. 8.6).
+    /// At speed the relaxation itself damps the tread (rate `|V_cx|/σ`), and a damping kept on
+    /// would turn the slip-to-force gain `K - d |V_cx|` negative above `K/d`.
+    pub tire_damping_fade_speed: f64,
 }
 
 /// `Err` unless `ok`.
@@ -160,7 +165,7 @@ fn check(
 
 impl VehicleParams {
     /// Every field with its name, for the finiteness check.
-    fn named_fields(&self) -> [(&'static str, f64); 52] {
+    fn named_fields(&self) -> [(&'static str, f64); 53] {
         [
             ("mass", self.mass),
             ("unsprung_mass", self.unsprung_mass),
@@ -219,6 +224,7 @@ impl VehicleParams {
             ("tire_relaxation_lat", self.tire_relaxation_lat),
             ("tire_damping_long", self.tire_damping_long),
             ("tire_damping_lat", self.tire_damping_lat),
+            ("tire_damping_fade_speed", self.tire_damping_fade_speed),
             ("wheelbase (lf + lr)", self.lf + self.lr),
         ]
     }
@@ -265,6 +271,7 @@ impl VehicleParams {
             ("tire_rcy1", self.tire_rcy1),
             ("tire_relaxation_long", self.tire_relaxation_long),
             ("tire_relaxation_lat", self.tire_relaxation_lat),
+            ("tire_damping_fade_speed", self.tire_damping_fade_speed),
         ];
         for (field, value) in positive {
             check(value > 0.0, field, value, "must be positive")?;

@@ -16,7 +16,11 @@
 //!   instead of a singular slip, which is what makes the model valid down to zero speed;
 //! - carcass damping in parallel with that spring (the role of MF-Tyre's low-speed damping,
 //!   Pacejka sec. 8, but without changing steady-state slip): the Magic Formula is evaluated at
-//!   `κ_eff = κ' + (d_x/K_x) σ_κ κ̇'`, `α_eff = α' + (d_y/K_y) σ_α α̇'`;
+//!   `κ_eff = κ' + (d_x/K_x) σ_κ κ̇'`, `α_eff = α' + (d_y/K_y) σ_α α̇'`, with both dampings
+//!   faded out as `½ (1 + cos(π |V_cx| / V_low))` below `V_low` and zero above, as MF-Tyre does
+//!   with its low-speed damping: kept on at speed, the term `-d |V_cx| α'` would exceed `K α'`
+//!   above `K/d` and reverse the tire's response to its own slip (the straight-running
+//!   instability found at 130 km/h, regression test `straight_cruise_at_130_kmh_stays_straight`);
 //! - front lateral-force compliance steer: `δ_i = δ - e_f F_yi`;
 //! - wheel loads from [`LoadTransfer`].
 //!
@@ -113,6 +117,17 @@ fn wheel_velocity(vx: f64, vy: f64, r: f64, px: f64, py: f64, (s, c): (f64, f64)
     let vxw = vx - r * py;
     let vyw = vy + r * px;
     (c * vxw + s * vyw, c * vyw - s * vxw)
+}
+
+/// Share (0..1) of the carcass damping left at wheel speed `speed` (m/s, not negative):
+/// `½ (1 + cos(π speed / fade_speed))` below `fade_speed`, 0 above.
+#[inline]
+fn damping_fade(speed: f64, fade_speed: f64) -> f64 {
+    if speed >= fade_speed {
+        0.0
+    } else {
+        0.5 * (1.0 + (core::f64::consts::PI * speed / fade_speed).cos())
+    }
 }
 
 impl VehiclePlant {
@@ -276,13 +291,14 @@ impl VehiclePlant {
             if self.slip_lat[i].abs() >= ALPHA_MAX && defl_lat * self.slip_lat[i] > 0.0 {
                 defl_lat = 0.0;
             }
+            let fade = damping_fade(speed, p.tire_damping_fade_speed);
             kappa[i] = self.slip_long[i];
             if loaded.kx > 0.0 {
-                kappa[i] += p.tire_damping_long / loaded.kx * defl_long;
+                kappa[i] += fade * p.tire_damping_long / loaded.kx * defl_long;
             }
             alpha[i] = self.slip_lat[i];
             if loaded.ky > 0.0 {
-                alpha[i] += p.tire_damping_lat / loaded.ky * defl_lat;
+                alpha[i] += fade * p.tire_damping_lat / loaded.ky * defl_lat;
             }
             (fx[i], fy[i]) = self.tire.combined_loaded(&loaded, kappa[i], alpha[i]);
             let x = rim / p.rolling_resistance_fade_speed;
@@ -569,6 +585,49 @@ mod tests {
             rise > 0.0 && rise < 1.2 * drag * p.cg_height / p.wheelbase(),
             "{rise}"
         );
+    }
+
+    /// Regression: with the carcass damping kept on at speed, a short left/right torque
+    /// difference at 130 km/h left the front tires at a 3° slip angle and a_y 2.5 m/s² with
+    /// no steering, for good.
+    #[test]
+    fn straight_cruise_at_130_kmh_stays_straight() {
+        let p = params();
+        for v in [130.0 / 3.6, 150.0 / 3.6, 180.0 / 3.6] {
+            let mut pl = plant(1.0, v);
+            let t0 = cruise_torque(&p, v);
+            let dt = 5e-4;
+            let mut worst_late = 0.0_f64;
+            for k in 0..(3.0 / dt) as usize {
+                let t = k as f64 * dt;
+                let d = if t < 0.1 { 50.0 } else { 0.0 };
+                let tq = t0 + 200.0 * (v - pl.state().vx);
+                pl.step(dt, [tq + d, tq - d, tq, tq], 0.0);
+                if t > 1.5 {
+                    let s = pl.state();
+                    worst_late = worst_late.max(s.ay.abs()).max(s.alpha[0].abs() * 100.0);
+                }
+            }
+            let s = pl.state();
+            assert!(finite(s));
+            // The pulse yaws the car a little; then the straight running settles.
+            assert!(
+                worst_late < 0.02,
+                "{v} m/s: |a_y| or 100|alpha| {worst_late}"
+            );
+            assert!(s.yaw_rate.abs() < 1e-3, "{v} m/s: yaw rate {}", s.yaw_rate);
+        }
+    }
+
+    #[test]
+    fn carcass_damping_fades_out_smoothly_with_speed() {
+        assert_eq!(damping_fade(0.0, 5.0), 1.0);
+        assert!((damping_fade(2.5, 5.0) - 0.5).abs() < 1e-12);
+        assert_eq!(damping_fade(5.0, 5.0), 0.0);
+        assert_eq!(damping_fade(40.0, 5.0), 0.0);
+        // Continuous at the fade speed, and falling.
+        assert!(damping_fade(4.999, 5.0) < 1e-6);
+        assert!(damping_fade(1.0, 5.0) > damping_fade(2.0, 5.0));
     }
 
     #[test]

@@ -97,11 +97,21 @@ fn fault_free_drives(seed: u64) -> Vec<String> {
             5.0,
             "[initial]\nvx = 22.22\n[driver]\nspeed = 22.22",
         ),
-        // 108 km/h: see `cruise_at_130_is_beyond_the_plant` below.
         d(
             "cruise-108",
             5.0,
             "[initial]\nvx = 30.0\n[driver]\nspeed = 30.0",
+        ),
+        d(
+            "cruise-130",
+            5.0,
+            "[initial]\nvx = 36.11\n[driver]\nspeed = 36.11",
+        ),
+        d(
+            "lane-change-130",
+            6.0,
+            "[initial]\nvx = 36.11\n[driver]\nspeed = 36.11\n\
+             steer = [[0.0, 0.0], [1.0, 0.0], [1.6, 0.012], [2.8, -0.012], [3.4, 0.0]]",
         ),
         d(
             "accel-03",
@@ -209,31 +219,6 @@ fn residuals_are_finite_and_not_evaluated_at_standstill() {
         column(&r, "evaluable")
             .iter()
             .all(|e| (*e as u16) & slip == 0)
-    );
-}
-
-/// A plant limitation found while testing, kept visible: at 130 km/h straight ahead the
-/// plant's front tires build up a slip angle without any steering, so its true lateral
-/// acceleration is a steady ~2.5 m/s² while yaw rate and lateral speed stay ~0 (not a
-/// consistent motion). The diagnoser then reports `sensor.ay` correctly for the signal it sees.
-/// The test pins the threshold speed so that it fails once the plant is fixed, and the
-/// 130 km/h cruise joins the fault-free suite then.
-#[test]
-fn cruise_at_130_is_beyond_the_plant() {
-    let r = run(&drive(
-        "cruise-130",
-        3.0,
-        1,
-        "[initial]\nvx = 36.11\n[driver]\nspeed = 36.11",
-    ));
-    let ay = r.collector.vehicle.as_ref().unwrap().column("ay");
-    let late = ay
-        .iter()
-        .skip(ay.len() / 2)
-        .fold(0.0f64, |m, a| m.max(a.abs()));
-    assert!(
-        late > 1.0,
-        "plant fixed (|a_y| = {late}): move 130 km/h into the suite"
     );
 }
 
