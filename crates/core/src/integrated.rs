@@ -20,8 +20,16 @@
 //! that long to forget the sensor fault's torque disturbance, which is not a second fault (an
 //! `H_W` that begins within that time after the sensor event cleared waits likewise). A
 //! `motor.W.torque` event in progress when the low level isolates a sensor fault of W ends and the sensor event begins, so that
-//! the high level's view of a motor sensor fault is reported as that sensor fault. The other
-//! high-level events (vehicle sensors, `unknown`) pass unchanged.
+//! the high level's view of a motor sensor fault is reported as that sensor fault.
+//!
+//! A motor-sensor fault disturbs the torque of its wheel, and the yaw moment it makes can give
+//! the high level a pattern that is another column (`sensor.yaw_rate`) or `unknown`. So any
+//! other high-level event that begins while a sensor event of wheel W is in progress (or
+//! within the grace after it cleared) and whose residuals include W's own wheel residuals
+//! (`r_W` or `r_{8+W}`) is taken as `H_W`, the high level's view of that sensor fault, as if it
+//! had named `motor.W.torque`; it is not reported itself. This is the single-fault assumption
+//! of the seed paper: the low level's isolation is specific, the high level's confirms.
+//! The other high-level events (vehicle sensors, `unknown`) pass unchanged.
 //!
 //! Vehicle mode: the diagnosis is the stream of [`DiagnoserOutput::changes`] of
 //! [`Diagnoser::step_vehicle`]; the motor-sensor events of the motor steps since the previous
@@ -118,6 +126,9 @@ pub struct Diagnoser {
     torque_due: [Option<f64>; 4],
     /// When the last sensor event of W cleared.
     sensor_cleared: [Option<f64>; 4],
+    /// High-level events taken as `H_W` of a motor-sensor fault (module documentation): the
+    /// fault they named, per wheel.
+    absorbed: [Option<HighLevelFault>; 4],
     grace: f64,
     pending: EventChanges<DiagnosedFault, MAX_CHANGES>,
     lost: u32,
@@ -159,6 +170,7 @@ impl Diagnoser {
             sensor_reported: [None; 4],
             torque_due: [None; 4],
             sensor_cleared: [None; 4],
+            absorbed: [None; 4],
             grace,
             pending: EventChanges::default(),
             lost: 0,
@@ -226,7 +238,7 @@ impl Diagnoser {
     pub fn step_motor(&mut self, motor: MotorId, s: &MotorSample) -> &LowLevelOutput {
         let w = motor.index().min(3);
         let bench = self.high.is_none();
-        let h_w = self.h_event.get(w).copied().flatten();
+        let h_w = self.h_event.get(w).is_some_and(Option::is_some);
         let [a, b, c, d] = &mut self.low;
         let low = match w {
             0 => a,
@@ -234,9 +246,11 @@ impl Diagnoser {
             2 => c,
             _ => d,
         };
-        low.set_tolerable(bench || h_w.is_none());
-        let changes = low.step(s).changes;
-        if !bench {
+        low.set_tolerable(bench || !h_w);
+        let out = low.step(s);
+        // The changes are copied (to release the borrow) only in the rare step that has some.
+        if !bench && !out.changes.is_empty() {
+            let changes = out.changes;
             for ch in changes.iter() {
                 self.on_low_change(w, ch, h_w, s.t);
             }
@@ -244,13 +258,7 @@ impl Diagnoser {
         self.low_level(motor).output()
     }
 
-    fn on_low_change(
-        &mut self,
-        w: usize,
-        ch: &EventChange<FaultTarget>,
-        h_w: Option<Event<HighLevelFault>>,
-        t: f64,
-    ) {
+    fn on_low_change(&mut self, w: usize, ch: &EventChange<FaultTarget>, h_w: bool, t: f64) {
         match ch {
             EventChange::Began(e) => {
                 if let Some(due) = self.torque_due.get_mut(w) {
@@ -259,7 +267,7 @@ impl Diagnoser {
                 if let Some(te) = self.torque_reported.get_mut(w).and_then(Option::take) {
                     self.push(ended(te, e.detected_at));
                 }
-                let se = target(e, h_w.is_none());
+                let se = target(e, !h_w);
                 if let Some(slot) = self.sensor_reported.get_mut(w) {
                     *slot = Some(se);
                 }
@@ -275,13 +283,35 @@ impl Diagnoser {
                 }
                 // H_W without a low-level fault: the cause is not isolated (Table 6), once
                 // the high level has had its heal time to forget the sensor fault.
-                if h_w.is_some() {
+                if h_w {
                     if let Some(due) = self.torque_due.get_mut(w) {
                         *due = Some(cleared + self.grace);
                     }
                 }
             }
         }
+    }
+
+    /// The wheel whose motor-sensor fault a non-torque high-level event `e` is the view of
+    /// (module documentation): on `began`, a wheel with a sensor event in progress or cleared
+    /// within the grace whose residuals `r_W`, `r_{8+W}` are in `e`'s; on an end, the wheel
+    /// that absorbed the event when it began.
+    fn absorbing_wheel(&self, e: &Event<HighLevelFault>, began: bool) -> Option<usize> {
+        if !began {
+            return self.absorbed.iter().position(|a| *a == Some(e.fault));
+        }
+        (0..4).find(|&w| {
+            let own = (1u32 << w) | (1u32 << (8 + w));
+            let active = self.sensor_reported.get(w).is_some_and(Option::is_some);
+            let recent = self
+                .sensor_cleared
+                .get(w)
+                .copied()
+                .flatten()
+                .is_some_and(|c| c + self.grace > e.detected_at);
+            let free = self.h_event.get(w).is_some_and(Option::is_none);
+            e.residuals & own != 0 && (active || recent) && free
+        })
     }
 
     fn begin_torque(&mut self, w: usize, he: Event<HighLevelFault>, t: f64) {
@@ -322,12 +352,24 @@ impl Diagnoser {
                 EventChange::Began(e) => (*e, true),
                 EventChange::Ended(e) => (*e, false),
             };
-            let wheel = match e.fault {
+            let mut wheel = match e.fault {
                 HighLevelFault::Target(FaultTarget::MotorTorque(MotorId::Wheel(w))) => {
                     Some(w.index())
                 }
                 _ => None,
             };
+            let mut e = e;
+            let absorbing = wheel.is_none().then(|| self.absorbing_wheel(&e, began));
+            if let Some((w, &id)) = absorbing
+                .flatten()
+                .and_then(|w| Some(w).zip(Wheel::ALL.get(w)))
+            {
+                if let Some(slot) = self.absorbed.get_mut(w) {
+                    *slot = began.then_some(e.fault);
+                }
+                e.fault = HighLevelFault::Target(FaultTarget::MotorTorque(MotorId::Wheel(id)));
+                wheel = Some(w);
+            }
             let Some(w) = wheel else {
                 self.push(*ch);
                 continue;

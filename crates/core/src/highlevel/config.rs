@@ -15,6 +15,7 @@
 //! | `gate.recovery_time` | a channel is usable after this long without dropout (also the start-up) | s | 1.0 | 5 × `filter.tc`: the start transient of the filters (a run starting out of equilibrium) decays to e^-5 |
 //! | `yaw.offset_tc`, `yaw.offset_max` | gyro offset compensation of the slips (`residual::yaw_offset`) | s, rad/s | 1.0, 0.01 | the 0.002 rad/s offset (1σ) gives ±7 rad/s² on r9-r12 at 20 km/h; 0.01 = 5σ, the paper's 0.05 rad/s fault is never learnt |
 //! | `yaw.straight`, `yaw.straight_steer`, `yaw.straight_holdoff` | learning only straight ahead: `|ψ̇_est|`, `|δ|`, time since the last steering | rad/s, rad, s | 0.02, 0.001, 1.0 | steering transients (1.5 Hz roll, yaw) must not be learnt as offsets; lane changes showed it |
+//! | `radius.offset_tc`, `radius.offset_max`, `radius.hold_time` | rolling-radius calibration of the slips, per wheel (`residual::radius`), and its hold after any residual over threshold | s, -, s | 5.0, 0.02, 1.0 | a 0.2 % radius error alone put r9-r12 over threshold in every fault-free campaign run; learnt slowly from the nominal (a fault at the start must not be learnt), so it serves long drives, not the first seconds; 2 % covers pressure, wear and load |
 //! | `ax.offset_tc`, `ax.offset_max` | accelerometer offset compensation of `k_x` and the loads (r6's straight-ahead mean) | s, m/s² | 1.0, 0.2 | the 0.05 m/s² offset (1σ) is 20 % of `a_x` at throttle 0.2 and moved r1-r4 by ~6 rad/s² through `k_x`; 0.2 = 4σ, the paper's +g fault is never learnt |
 //! | `kx.tc` | memory of the online `k_x` (eq. 13, instrumental variable `sign φ`) | s | 0.3 | long enough to average the slip noise (k_x within 2 % of the plant's), short enough to forget a wheel-speed fault within ~0.5 s |
 //! | `kx.hold_time` | `k_x` held this long after r6 fired | s | 0 | off: Table 2's `a_x` column reaches r1-r4 through `k_x` |
@@ -48,6 +49,7 @@
 
 use super::error::{ConfigError, non_negative, positive, switch};
 use crate::residual::kx::KxSettings;
+use crate::residual::radius::RadiusSettings;
 use crate::residual::yaw_offset::YawOffsetSettings;
 use crate::residual::{COUNT, ResidualSettings};
 use crate::threshold::ThresholdConstants;
@@ -130,6 +132,11 @@ impl Default for HighLevelConfig {
                     max: 0.2,
                     straight: 1.0,
                 },
+                radius: RadiusSettings {
+                    tc: 5.0,
+                    max: 0.02,
+                    hold_time: 1.0,
+                },
                 straight_steer: 0.001,
                 straight_holdoff: 1.0,
             },
@@ -189,6 +196,9 @@ impl HighLevelConfig {
             "yaw.straight_holdoff" => r.straight_holdoff = non_negative(name, value)?,
             "ax.offset_tc" => r.ax_offset.tc = non_negative(name, value)?,
             "ax.offset_max" => r.ax_offset.max = non_negative(name, value)?,
+            "radius.offset_tc" => r.radius.tc = non_negative(name, value)?,
+            "radius.offset_max" => r.radius.max = non_negative(name, value)?,
+            "radius.hold_time" => r.radius.hold_time = non_negative(name, value)?,
             "kx.hold_time" => r.kx.hold_time = non_negative(name, value)?,
             "kx.tc" => r.kx.tc = positive(name, value)?,
             "kx.min_excitation" => r.kx.min_excitation = positive(name, value)?,

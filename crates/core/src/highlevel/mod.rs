@@ -16,6 +16,15 @@
 //! PreFailed; every other column gets PrePassed if all of its residuals are evaluable, and
 //! NotEvaluable otherwise, so a dropout or the speed gate holds a confirmed fault instead of
 //! healing it. The `unknown` slot gets PrePassed on any other decision.
+//!
+//! A lost signal is evidence of its own: a sensor channel that has delivered good samples and
+//! then goes missing (NaN, an empty log field) for [`LOST_SIGNAL_TIME`] without a break
+//! reports PreFailed to its own column's slot for as long as it stays missing, through the same
+//! debounce, so a dropout longer than `LOST_SIGNAL_TIME + debounce.fail_time` raises an event
+//! on that sensor, while scattered missing samples never add up to one (the "signal invalid" event of a
+//! production diagnostic manager), not a residual pattern. A channel that has never delivered
+//! (a GPS before its first fix) is unavailable, not failed. The torque commands are the
+//! controller's own outputs, not sensors, and have no such column.
 
 pub mod config;
 pub mod error;
@@ -104,7 +113,51 @@ pub struct HighLevelDiagnoser {
     /// (`over`, `evaluable`, `failed`, `seen_version`, `fresh`); the decision is a function of
     /// those.
     decided: Option<(DecisionKey, Isolation)>,
+    /// Channels that have delivered at least one good sample (bits of `inputs::channel`).
+    delivered: u16,
+    /// Consecutive missing samples per channel, saturating.
+    missing_run: [u16; crate::residual::inputs::CHANNELS],
+    /// [`LOST_SIGNAL_TIME`] in samples.
+    lost_after: u16,
     out: HighLevelOutput,
+}
+
+/// Time a delivered channel must stay missing without a break before it counts as lost, s:
+/// long enough that a CAN frame or two lost (10-20 ms at 1 kHz) is a gap, not a failure.
+pub const LOST_SIGNAL_TIME: f64 = 0.05;
+
+/// The sensor target of each channel, in channel bit order ([`crate::residual::inputs`]);
+/// `None` for the torque commands.
+const LOST_SIGNAL_TARGET: [Option<FaultTarget>; crate::residual::inputs::CHANNELS] = {
+    use crate::id::Wheel;
+    [
+        Some(FaultTarget::Ax),
+        Some(FaultTarget::Ay),
+        Some(FaultTarget::YawRate),
+        Some(FaultTarget::Vx),
+        Some(FaultTarget::VxGps),
+        Some(FaultTarget::Steer),
+        Some(FaultTarget::WheelSpeed(Wheel::Fl)),
+        Some(FaultTarget::WheelSpeed(Wheel::Fr)),
+        Some(FaultTarget::WheelSpeed(Wheel::Rl)),
+        Some(FaultTarget::WheelSpeed(Wheel::Rr)),
+        None,
+        None,
+        None,
+        None,
+    ]
+};
+
+/// The slots (bit c = column c) of the sensor channels in `lost` (channel bits).
+fn lost_signal_slots(lost: u16) -> u16 {
+    let mut slots = 0u16;
+    for (bit, target) in LOST_SIGNAL_TARGET.iter().enumerate() {
+        let column = target.and_then(|t| TABLE2.column_of(t));
+        if let (Some(c), true) = (column, lost & (1 << bit) != 0) {
+            slots |= 1 << c;
+        }
+    }
+    slots
 }
 
 /// What a decision is computed from: `over`, `evaluable`, `failed`, `seen_version`, `fresh`.
@@ -153,6 +206,16 @@ impl HighLevelDiagnoser {
             fresh: 0,
             settled: ALL_SLOTS,
             decided: None,
+            delivered: 0,
+            missing_run: [0; crate::residual::inputs::CHANNELS],
+            lost_after: {
+                let n = libm::ceil(LOST_SIGNAL_TIME / dt);
+                if n.is_finite() {
+                    n.clamp(1.0, 60_000.0) as u16
+                } else {
+                    1
+                }
+            },
             out: HighLevelOutput {
                 t: 0.0,
                 values: ResidualValues::default(),
@@ -198,6 +261,7 @@ impl HighLevelDiagnoser {
         // after): an accelerometer fault corrupts eq. (13)'s numerator, and the memory would
         // leave r1-r4 wrong long after the fault (they see it through the loads anyway).
         self.residuals.hold_kx(self.out.over & bit(6) != 0);
+        self.residuals.hold_radius(self.out.over != 0);
         let out = &mut self.out;
         out.t = s.t;
         out.valid = x.valid;
@@ -260,6 +324,28 @@ impl HighLevelDiagnoser {
             Isolation::NoFault => (0u16, 0u16),
             Isolation::Isolated { column, .. } => (1 << column, 0),
             Isolation::Unknown { candidates } => (1 << UNKNOWN_SLOT, candidates),
+        };
+        self.delivered |= x.valid;
+        let mut lost = 0u16;
+        if x.valid & self.delivered != self.delivered {
+            for (bit, run) in self.missing_run.iter_mut().enumerate() {
+                let b = 1u16 << bit;
+                if self.delivered & !x.valid & b != 0 {
+                    *run = run.saturating_add(1);
+                    if *run >= self.lost_after {
+                        lost |= b;
+                    }
+                } else {
+                    *run = 0;
+                }
+            }
+        } else if self.missing_run.iter().any(|r| *r != 0) {
+            self.missing_run = [0; crate::residual::inputs::CHANNELS];
+        }
+        let chosen = if lost == 0 {
+            chosen
+        } else {
+            chosen | lost_signal_slots(lost)
         };
         for (c, seen) in self.seen.iter_mut().enumerate() {
             let bit = 1u16 << c;

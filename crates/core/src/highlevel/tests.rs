@@ -177,7 +177,10 @@ fn max_abs(run: &Run, j: usize, from: f64, to: f64) -> f64 {
 
 #[test]
 fn fault_free_consistent_data_keeps_every_residual_near_zero() {
-    let cfg = HighLevelConfig::default();
+    // The residual forms alone: the rolling-radius calibration would turn the second-order
+    // lag of the filtered slip ratio while accelerating (0.2 N of force) into an offset.
+    let mut cfg = HighLevelConfig::default();
+    cfg.set("radius.offset_tc", 0.0).unwrap();
     let run = run_straight(60.0, 1.0, Fault::None, cfg);
     assert!(run.began.is_empty(), "{:?}", run.began);
     for j in 0..COUNT {
@@ -374,7 +377,7 @@ fn a_single_sample_spike_raises_no_event() {
 }
 
 #[test]
-fn missing_samples_never_give_nan_and_never_raise_or_heal() {
+fn missing_samples_shorter_than_the_fail_time_never_give_nan_and_never_raise_or_heal() {
     let p = VehicleModelParams::default();
     let mut d = HighLevelDiagnoser::new(p, HighLevelConfig::default(), DT).unwrap();
     let mut plant = StraightPlant::new(p, 1.0, 6.0);
@@ -404,7 +407,8 @@ fn missing_samples_never_give_nan_and_never_raise_or_heal() {
                 f64::INFINITY
             };
         }
-        if (2.0..2.3).contains(&t) {
+        // Shorter than `debounce.fail_time` (0.2 s): a longer one is a lost signal (below).
+        if (2.0..2.15).contains(&t) {
             s = VehicleSample::missing(t);
         }
         let out = d.step(&s);
@@ -419,13 +423,88 @@ fn missing_samples_never_give_nan_and_never_raise_or_heal() {
             assert!(x.is_finite(), "{t}");
         }
         assert!(out.changes.is_empty(), "{t}: {:?}", out.changes);
-        if (2.0..2.3).contains(&t) {
+        if (2.0..2.15).contains(&t) {
             assert_eq!(
                 (out.valid, out.usable, out.values.evaluable, out.over),
                 (0, 0, 0, 0)
             );
         }
     }
+}
+
+/// Events (target, detected, cleared) of a straight drive where `lose` blanks channels.
+fn lost_signal_events(
+    lose: impl Fn(f64, &mut VehicleSample),
+) -> Vec<(HighLevelFault, f64, Option<f64>)> {
+    let p = VehicleModelParams::default();
+    let mut d = HighLevelDiagnoser::new(p, HighLevelConfig::default(), DT).unwrap();
+    let mut plant = StraightPlant::new(p, 1.0, 6.0);
+    let mut events = Vec::new();
+    for k in 0..4000 {
+        let t = k as f64 * DT;
+        let mut s = plant.advance(t, [60.0; 4], [60.0; 4]);
+        lose(t, &mut s);
+        for c in d.step(&s).changes.iter() {
+            match c {
+                crate::isolation::EventChange::Began(e) => {
+                    events.push((e.fault, e.detected_at, None))
+                }
+                crate::isolation::EventChange::Ended(e) => {
+                    if let Some(x) = events.iter_mut().rev().find(|x| x.0 == e.fault) {
+                        x.2 = e.cleared_at;
+                    }
+                }
+            }
+        }
+    }
+    events
+}
+
+#[test]
+fn a_lost_signal_raises_an_event_on_its_own_sensor_and_heals_when_it_returns() {
+    let events = lost_signal_events(|t, s| {
+        if (1.5..2.5).contains(&t) {
+            s.yaw_rate = f64::NAN;
+        }
+    });
+    assert_eq!(events.len(), 1, "{events:?}");
+    let (f, at, cleared) = events[0];
+    assert_eq!(f, HighLevelFault::Target(FaultTarget::YawRate));
+    // Raised after the lost-signal and fail times, cleared after the recovery and heal times.
+    let expected = 1.5 + LOST_SIGNAL_TIME + HighLevelConfig::default().debounce.fail_time;
+    assert!((at - expected).abs() < 0.01, "{at} vs {expected}");
+    let c = HighLevelConfig::default();
+    let cleared = cleared.expect("healed");
+    let heal = 2.5 + c.recovery_time + c.debounce.heal_time;
+    assert!((cleared - heal).abs() < 0.05, "{cleared} vs {heal}");
+
+    let wheel = lost_signal_events(|t, s| {
+        if t >= 2.0 {
+            s.omega[3] = f64::NAN;
+        }
+    });
+    assert_eq!(wheel.len(), 1, "{wheel:?}");
+    assert_eq!(
+        wheel[0].0,
+        HighLevelFault::Target(FaultTarget::WheelSpeed(Wheel::Rr))
+    );
+}
+
+#[test]
+fn a_channel_that_never_delivered_is_unavailable_not_failed() {
+    // A GPS without a fix, and torque commands that are not logged: no event.
+    let events = lost_signal_events(|_, s| {
+        s.vx_gps = f64::NAN;
+        s.torque_cmd[0] = f64::NAN;
+    });
+    assert!(events.is_empty(), "{events:?}");
+    // A lost torque command is not a sensor fault either.
+    let cmd = lost_signal_events(|t, s| {
+        if t >= 2.0 {
+            s.torque_cmd[1] = f64::NAN;
+        }
+    });
+    assert!(cmd.is_empty(), "{cmd:?}");
 }
 
 #[test]

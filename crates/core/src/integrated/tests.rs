@@ -27,6 +27,16 @@ fn run(
     h: Option<(f64, f64)>,
     config: DiagnoserConfig,
 ) -> Vec<EventChange<DiagnosedFault>> {
+    run_with(fault, h, config, h_event)
+}
+
+/// [`run`] with the high-level event `high(t)` in `h` instead of `H_FL`.
+fn run_with(
+    fault: Fault,
+    h: Option<(f64, f64)>,
+    config: DiagnoserConfig,
+    high: impl Fn(f64) -> Event<HighLevelFault>,
+) -> Vec<EventChange<DiagnosedFault>> {
     let mut d = Diagnoser::new_vehicle(
         crate::vehicle::VehicleModelParams::default(),
         AC6.model(),
@@ -52,9 +62,9 @@ fn run(
             let want = h.is_some_and(|(a, b)| (a..b).contains(&t));
             let mut ch = Vec::new();
             if want && !h_on {
-                ch.push(EventChange::Began(h_event(t)));
+                ch.push(EventChange::Began(high(t)));
             } else if !want && h_on {
-                let mut e = h_event(t);
+                let mut e = high(t);
                 e.cleared_at = Some(t);
                 ch.push(EventChange::Ended(e));
             }
@@ -127,6 +137,73 @@ fn high_level_confirmation_escalates_a_tolerable_sensor_event() {
     assert_eq!((b[1].0, b[1].1), (FaultTarget::CurrentA(FL), false));
     assert!((b[1].2 - 0.25).abs() < 2e-3, "{b:?}");
     assert!(!b.iter().any(|e| e.0 == FaultTarget::MotorTorque(FL)));
+}
+
+/// A high-level event naming `fault` with residuals `mask`.
+fn other_event(fault: FaultTarget, mask: u32) -> impl Fn(f64) -> Event<HighLevelFault> {
+    move |t| Event {
+        fault: HighLevelFault::Target(fault),
+        residuals: mask,
+        ..h_event(t)
+    }
+}
+
+#[test]
+fn a_vehicle_sensor_pattern_during_a_motor_sensor_fault_confirms_that_fault() {
+    // The yaw moment of the FL current fault made r1 and r5 fire: the high level said
+    // sensor.yaw_rate; Table 6 reads it as H_FL and escalates the current sensor.
+    let yaw = other_event(FaultTarget::YawRate, 0b1_0001);
+    let c = run_with(
+        Fault::OffsetA(100.0),
+        Some((0.25, 0.4)),
+        DiagnoserConfig::default(),
+        yaw,
+    );
+    let b = began(&c);
+    assert_eq!(b.len(), 2, "{c:?}");
+    assert_eq!((b[0].0, b[0].1), (FaultTarget::CurrentA(FL), true));
+    assert_eq!((b[1].0, b[1].1), (FaultTarget::CurrentA(FL), false));
+    assert!((b[1].2 - 0.25).abs() < 2e-3, "{b:?}");
+    let yaw_reported = c.iter().any(|c| match c {
+        EventChange::Began(e) | EventChange::Ended(e) => {
+            e.fault == HighLevelFault::Target(FaultTarget::YawRate)
+        }
+    });
+    assert!(!yaw_reported, "{c:?}");
+    // Nor does the absorbed event leave a torque event behind once everything has cleared.
+    assert!(
+        !b.iter().any(|e| e.0 == FaultTarget::MotorTorque(FL)),
+        "{b:?}"
+    );
+}
+
+#[test]
+fn a_vehicle_sensor_event_without_the_wheels_residuals_or_without_a_motor_fault_passes() {
+    // r5 alone does not involve FL's wheel residuals: a yaw-rate sensor fault of its own.
+    let r5 = other_event(FaultTarget::YawRate, 0b1_0000);
+    let c = run_with(
+        Fault::OffsetA(100.0),
+        Some((0.25, 0.4)),
+        DiagnoserConfig::default(),
+        r5,
+    );
+    let b = began(&c);
+    assert!(
+        b.iter().any(|e| e.0 == FaultTarget::YawRate && !e.1),
+        "{b:?}"
+    );
+    assert_eq!((b[0].0, b[0].1), (FaultTarget::CurrentA(FL), true));
+    // No motor fault: the same pattern as above is the vehicle sensor's.
+    let yaw = other_event(FaultTarget::YawRate, 0b1_0001);
+    let c = run_with(
+        Fault::None,
+        Some((0.25, 0.4)),
+        DiagnoserConfig::default(),
+        yaw,
+    );
+    let b = began(&c);
+    assert_eq!(b.len(), 1, "{c:?}");
+    assert_eq!(b[0].0, FaultTarget::YawRate);
 }
 
 #[test]

@@ -34,7 +34,12 @@
 //!
 //! Missing channels (NaN) are held (the angle is extrapolated with the held speed); steps with
 //! a missing channel, and `lowlevel.gate.recovery_time` after one, are not evaluable: the
-//! debounce counters hold, so a dropout neither raises nor heals.
+//! debounce counters hold, so a short dropout neither raises nor heals. A sensor that has
+//! delivered and then stays missing for [`LOST_SIGNAL_TIME`] is a lost signal: its own slot
+//! (phase a, phase b; the position sensor for a missing angle or speed, which the resolver
+//! gives both) gets PreFailed for as long as it stays missing, so the event names the sensor
+//! after `LOST_SIGNAL_TIME + lowlevel.debounce.fail_time`; the other slots hold. A channel that
+//! never delivered is unavailable, not failed.
 
 pub mod config;
 pub mod position;
@@ -59,6 +64,18 @@ use threshold::Threshold;
 
 /// Number of low-level fault slots: phase-a sensor, phase-b sensor, position sensor.
 pub const SLOTS: usize = 3;
+
+/// [`LowLevelDiagnoser`]'s `idle`: no slot chosen.
+const NO_SLOT: u8 = SLOTS as u8;
+/// [`LowLevelDiagnoser`]'s `idle`: some counter is counting.
+const NOT_IDLE: u8 = u8::MAX;
+
+/// Every slot's sensor bit.
+const ALL_SENSORS: u8 = (1 << SLOTS) - 1;
+
+/// Time a delivered motor sensor must stay missing without a break to count as lost, s: 100
+/// samples at 20 kHz, far longer than a lost ADC conversion or SPI frame.
+pub const LOST_SIGNAL_TIME: f64 = 0.005;
 
 /// Flag bit of `f(L1)` (r13 over threshold, eq. 45).
 pub const L1: u8 = 1;
@@ -139,7 +156,17 @@ pub struct LowLevelDiagnoser {
     recovery_steps: u32,
     recovery: u32,
     dropped: bool,
+    /// Sensors (slot bits) that have delivered a good sample.
+    delivered: u8,
+    /// Consecutive missing samples per slot's sensor, saturating.
+    missing_run: [u32; SLOTS],
+    /// [`LOST_SIGNAL_TIME`] in samples.
+    lost_after: u32,
     events: EventManager<FaultTarget, SLOTS>,
+    /// The choice ([`Self::choose`], [`NO_SLOT`] for none) whose reports would change no
+    /// debounce state: every slot passed and (if a slot) that one failed at its threshold.
+    /// [`NOT_IDLE`] while a counter is between its thresholds.
+    idle: u8,
     failed: u8,
     tolerable: bool,
     out: LowLevelOutput,
@@ -192,6 +219,16 @@ impl LowLevelDiagnoser {
             // Not evaluable until the model has been initialised and has settled once.
             recovery: u32::MAX,
             dropped: false,
+            delivered: 0,
+            missing_run: [0; SLOTS],
+            lost_after: {
+                let n = libm::ceil(LOST_SIGNAL_TIME / dt);
+                if n.is_finite() {
+                    n.clamp(1.0, 1e9) as u32
+                } else {
+                    1
+                }
+            },
             events: EventManager::new(
                 params,
                 [
@@ -200,6 +237,7 @@ impl LowLevelDiagnoser {
                     FaultTarget::Position(motor),
                 ],
             ),
+            idle: NO_SLOT,
             failed: 0,
             tolerable: true,
             out: LowLevelOutput {
@@ -246,25 +284,46 @@ impl LowLevelDiagnoser {
 
     /// Diagnoses one motor sample.
     pub fn step(&mut self, s: &MotorSample) -> &LowLevelOutput {
-        let current_ok = s.ia.is_finite() && s.ib.is_finite();
-        let valid = current_ok
-            && s.theta.is_finite()
-            && s.omega_r.is_finite()
-            && s.vd.is_finite()
-            && s.vq.is_finite();
+        // One test for the usual sample (every channel finite).
+        let all_finite = ((nan_unless_finite(s.ia) + nan_unless_finite(s.ib))
+            + (nan_unless_finite(s.theta) + nan_unless_finite(s.omega_r))
+            + (nan_unless_finite(s.vd) + nan_unless_finite(s.vq)))
+            == 0.0;
         let h = &mut self.held;
-        if s.omega_r.is_finite() {
-            h.omega_r = s.omega_r;
-        }
-        // A missing angle is extrapolated with the held speed (the rotor keeps turning).
-        h.theta = if s.theta.is_finite() {
-            s.theta
+        let mut lost = 0u8;
+        let (valid, currents) = if all_finite {
+            *h = Held {
+                theta: s.theta,
+                omega_r: s.omega_r,
+                v: Dq { d: s.vd, q: s.vq },
+            };
+            if self.delivered != ALL_SENSORS {
+                self.delivered = ALL_SENSORS;
+                self.missing_run = [0; SLOTS];
+            } else if self.dropped {
+                self.missing_run = [0; SLOTS];
+            }
+            (true, Some((s.ia, s.ib)))
         } else {
-            wrap_2pi(h.theta + self.np * h.omega_r * self.h)
+            let present = [
+                s.ia.is_finite(),
+                s.ib.is_finite(),
+                s.theta.is_finite() && s.omega_r.is_finite(),
+            ];
+            for (slot, (run, ok)) in self.missing_run.iter_mut().zip(present).enumerate() {
+                let bit = 1u8 << slot;
+                if ok {
+                    self.delivered |= bit;
+                    *run = 0;
+                } else if self.delivered & bit != 0 {
+                    *run = run.saturating_add(1);
+                    if *run >= self.lost_after {
+                        lost |= bit;
+                    }
+                }
+            }
+            hold(h, s, self.np, self.h)
         };
-        if s.vd.is_finite() && s.vq.is_finite() {
-            h.v = Dq { d: s.vd, q: s.vq };
-        }
         if !valid {
             self.dropped = true;
         } else if self.dropped {
@@ -274,7 +333,6 @@ impl LowLevelDiagnoser {
             self.position.reset();
             self.out.level = [0.0; 2];
         }
-        let currents = (current_ok && s.theta.is_finite()).then_some((s.ia, s.ib));
         let g = self.generator.step(currents, h.theta, h.omega_r, h.v);
 
         let out = &mut self.out;
@@ -315,22 +373,34 @@ impl LowLevelDiagnoser {
         out.evaluable = evaluable;
         let mut flags = 0u8;
         if evaluable {
-            if l13 > th {
-                flags |= L1;
-            }
-            if l14 > th {
-                flags |= L2;
-            }
-            if libm::fabs(r_theta) > th_theta {
-                flags |= LT;
-            }
+            flags = (u8::from(l13 > th) * L1)
+                | (u8::from(l14 > th) * L2)
+                | (u8::from(libm::fabs(r_theta) > th_theta) * LT);
         }
         out.flags = flags;
+        out.changes.clear();
+        if lost != 0 {
+            self.report_lost(lost, s.t);
+            return &self.out;
+        }
+        // Not evaluable: every slot's counter holds, nothing to report. A choice whose
+        // reports change no counter (no flag while every slot is passed; a confirmed fault
+        // still chosen) is not reported either.
+        if evaluable && (flags != 0 || self.idle != NO_SLOT) {
+            let chosen = self.choose(flags, balanced);
+            if chosen.map_or(NO_SLOT, |c| c as u8) != self.idle {
+                self.report(flags, chosen, s.t);
+            }
+        }
+        &self.out
+    }
 
-        // Table 3, extended by the position residual: a d-q bias that no model uncertainty
-        // explains and that moves both phases alike is a position fault; otherwise the
-        // phase flags decide as in Table 3. A confirmed slot keeps its decision while the
-        // flags stay within its hold pattern.
+    /// Table 3, extended by the position residual: the slot the flags of an evaluable step
+    /// point at. A d-q bias that no model uncertainty explains and that moves both phases
+    /// alike is a position fault; otherwise the phase flags decide as in Table 3. A confirmed
+    /// slot keeps its decision while the flags stay within its hold pattern.
+    fn choose(&self, flags: u8, balanced: bool) -> Option<usize> {
+        let [l13, l14] = self.out.level;
         let position_by_theta = flags & LT != 0 && balanced;
         let mut chosen = if position_by_theta {
             Some(2)
@@ -348,6 +418,37 @@ impl LowLevelDiagnoser {
                 }
             }
         }
+        chosen
+    }
+
+    /// A lost signal: PreFailed for the slots in `lost`, the others hold.
+    fn report_lost(&mut self, lost: u8, t: f64) {
+        let idx = self.motor.index();
+        for slot in 0..SLOTS {
+            if lost & (1 << slot) == 0 {
+                continue;
+            }
+            let residuals = match slot {
+                0 => r13_bit(idx),
+                1 => r14_bit(idx),
+                _ => r13_bit(idx) | r14_bit(idx),
+            };
+            let ctx = EventContext {
+                t,
+                residuals,
+                candidates: 0,
+                tolerable: self.tolerable,
+            };
+            if let Some(c) = self.events.report(slot, Report::PreFailed, &ctx) {
+                self.failed ^= 1 << slot;
+                self.out.changes.push(c);
+            }
+        }
+        self.idle = NOT_IDLE;
+    }
+
+    /// The debounce of the three slots: PreFailed for `chosen`, PrePassed for the others.
+    fn report(&mut self, flags: u8, chosen: Option<usize>, t: f64) {
         let idx = self.motor.index();
         let mut residuals = 0u32;
         if flags & L1 != 0 || (flags & LT != 0 && chosen != Some(1)) {
@@ -357,27 +458,74 @@ impl LowLevelDiagnoser {
             residuals |= r14_bit(idx);
         }
         let ctx = EventContext {
-            t: s.t,
+            t,
             residuals,
             candidates: 0,
             tolerable: self.tolerable,
         };
-        out.changes.clear();
         for slot in 0..SLOTS {
-            let report = if !evaluable {
-                Report::NotEvaluable
-            } else if chosen == Some(slot) {
+            let report = if chosen == Some(slot) {
                 Report::PreFailed
             } else {
                 Report::PrePassed
             };
             if let Some(c) = self.events.report(slot, report, &ctx) {
                 self.failed ^= 1 << slot;
-                out.changes.push(c);
+                self.out.changes.push(c);
             }
         }
-        &self.out
+        // Idle: every slot passed except at most one failed at its fail threshold, where a
+        // PreFailed report changes nothing (`Debouncer::report`).
+        let p = *self.events.params();
+        let mut idle = NO_SLOT;
+        for slot in 0..SLOTS {
+            let Some(d) = self.events.debouncer(slot) else {
+                idle = NOT_IDLE;
+                break;
+            };
+            if d.is_failed() && d.counter() >= p.fail_threshold && idle == NO_SLOT {
+                idle = slot as u8;
+            } else if d.is_failed() || d.counter() > p.pass_threshold {
+                idle = NOT_IDLE;
+                break;
+            }
+        }
+        self.idle = idle;
     }
+}
+
+/// 0 for a finite `x`, NaN for ±∞ and NaN (a sum of these is 0 exactly if all are finite).
+#[inline(always)]
+#[allow(clippy::eq_op, reason = "x − x is the finiteness test")]
+fn nan_unless_finite(x: f64) -> f64 {
+    x - x
+}
+
+/// Holds the last valid value of every channel of a sample with a missing channel (the angle
+/// is extrapolated by `np ω_r dt`); returns whether the sample is valid and the currents if
+/// they and the angle are usable.
+#[cold]
+fn hold(h: &mut Held, s: &MotorSample, np: f64, dt: f64) -> (bool, Option<(f64, f64)>) {
+    let current_ok = s.ia.is_finite() && s.ib.is_finite();
+    let valid = current_ok
+        && s.theta.is_finite()
+        && s.omega_r.is_finite()
+        && s.vd.is_finite()
+        && s.vq.is_finite();
+    if s.omega_r.is_finite() {
+        h.omega_r = s.omega_r;
+    }
+    // A missing angle is extrapolated with the held speed (the rotor keeps turning).
+    h.theta = if s.theta.is_finite() {
+        s.theta
+    } else {
+        wrap_2pi(h.theta + np * h.omega_r * dt)
+    };
+    if s.vd.is_finite() && s.vq.is_finite() {
+        h.v = Dq { d: s.vd, q: s.vq };
+    }
+    let currents = (current_ok && s.theta.is_finite()).then_some((s.ia, s.ib));
+    (valid, currents)
 }
 
 #[cfg(test)]

@@ -61,7 +61,8 @@ pub struct PositionResidual {
 struct Prev {
     y: Dq,
     u_d: f64,
-    omega_e: f64,
+    /// `ω_e L_q`, Ω.
+    omega_lq: f64,
 }
 
 impl PositionResidual {
@@ -95,10 +96,14 @@ impl PositionResidual {
         if let Some(p) = self.prev {
             let md = 0.5 * (p.y.d + y.d);
             let mq = 0.5 * (p.y.q + y.q);
-            let raw = p.u_d - self.ld_h * (y.d - p.y.d) - self.r * md + p.omega_e * self.lq * mq;
+            let raw = p.u_d - self.ld_h * (y.d - p.y.d) - self.r * md + p.omega_lq * mq;
             self.value = raw + self.lp * (self.value - raw);
         }
-        self.prev = Some(Prev { y, u_d, omega_e });
+        self.prev = Some(Prev {
+            y,
+            u_d,
+            omega_lq: omega_e * self.lq,
+        });
         self.value
     }
 
@@ -136,10 +141,13 @@ impl PositionResidual {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionThreshold {
     floor: f64,
-    v_r: f64,
+    /// `v_r − v_r_learned`, V/A.
+    v_r_unlearned: f64,
     v_r_learned: f64,
     v_dt: f64,
     v_band: f64,
+    /// `v_band · band`, V·A.
+    v_band_band: f64,
     band: f64,
     tc: f64,
     v_theta: f64,
@@ -152,14 +160,16 @@ impl PositionThreshold {
     /// The threshold of motor `m` with settings `c` at step `h` (s).
     pub fn new(m: &MotorModel, c: &LowLevelConfig, h: f64) -> Self {
         let tc = c.position_tc.max(h);
+        let v_band = (4.0 / 3.0)
+            * m.dead_time_voltage
+            * (c.position_current_offset * m.i_max / m.dead_time_band).min(1.0);
         PositionThreshold {
             floor: c.c0 * m.i_max * (m.r * libm::sqrt(h / (2.0 * tc)) + m.ld / tc) + c.position_v0,
-            v_r: c.c_r * m.r,
+            v_r_unlearned: c.c_r * m.r - c.c_r_learned * m.r,
             v_r_learned: c.c_r_learned * m.r,
             v_dt: c.c_dt * (4.0 / 3.0) * m.dead_time_voltage,
-            v_band: (4.0 / 3.0)
-                * m.dead_time_voltage
-                * (c.position_current_offset * m.i_max / m.dead_time_band).min(1.0),
+            v_band,
+            v_band_band: v_band * m.dead_time_band,
             band: m.dead_time_band,
             tc,
             v_theta: c.position_c_theta * m.phi_m,
@@ -177,13 +187,19 @@ impl PositionThreshold {
         let w = libm::fabs(omega_e);
         let (ad, aq) = (libm::fabs(id), libm::fabs(iq));
         let mag = ad + aq;
-        let v_r = self.v_r_learned + (self.v_r - self.v_r_learned) * (1.0 - learned);
+        let v_r = self.v_r_learned + self.v_r_unlearned * (1.0 - learned);
         // (v_r |î| + v_dt) |î_d| / (|î| + band), with |î| ≈ |î_d| + |î_q|.
         // Below 1/tc the crossings of the band outlast the low-pass: no averaging.
         let slow = (w * self.tc).clamp(1e-3, 1.0);
         let inv = 1.0 / ((mag + self.band) * slow);
         let along = (v_r * mag + self.v_dt) * ad * inv * slow;
-        let in_band = (self.v_band * self.band * inv).min(self.v_band);
+        // min(v_band band inv, v_band) (the operands are finite: no NaN case to handle).
+        let in_band = self.v_band_band * inv;
+        let in_band = if in_band < self.v_band {
+            in_band
+        } else {
+            self.v_band
+        };
         let th = self.floor + along + in_band + w * (self.v_theta + self.l_q * aq);
         let decayed = self.held * self.decay;
         self.held = if th > decayed { th } else { decayed };

@@ -34,7 +34,10 @@
 //! evaluated on the model current, and transformed with the mid-step angle (the drive applies
 //! the command with a half-step advance, so the voltage it reports is the rotor-frame average).
 //!
-//! Per step: one `sincos`, no division.
+//! Per step: one `sincos` ([`super::trig`]), no division. The phase residual is taken as
+//! `y_ab − C x̂` directly (the measured phase currents minus the model's, eq. 41's `C` being
+//! the inverse of eq. 32), which equals `C ν` without transforming `ν` back; the model's
+//! phase currents `C x̂` serve the dead-time model as well.
 
 use crate::math::park::{AlphaBeta, Dq, SinCos, ab_to_dq, dq_to_ab, park};
 use crate::motor::{DeadTime, DqModel, MotorModel};
@@ -54,6 +57,10 @@ pub struct ResidualGenerator {
     dr: f64,
     learn_rate: f64,
     learned: f64,
+    /// Output injection or resistance learning is on (`k > 0` or `kr > 0`).
+    observer: bool,
+    /// The dead-time model is on.
+    dead_time: bool,
     x: Dq,
     primed: bool,
     r: [f64; 2],
@@ -80,12 +87,13 @@ pub struct ResidualStep {
     pub u_d_measured: f64,
 }
 
-/// sin, cos of `θ + δ` from those of `θ`, small `|δ|` (≤ 0.2 rad: error < 3·10⁻⁶ rad·δ).
+/// sin, cos of `θ + δ` from those of `θ`, small `|δ|` (≤ 0.2 rad: error < 3·10⁻⁶ rad·δ):
+/// Taylor polynomials `cos δ ≈ 1 − δ²/2 + δ⁴/24`, `sin δ ≈ δ − δ³/6 + δ⁵/120`.
 #[inline]
 fn rotate(sc: SinCos, delta: f64) -> SinCos {
     let d2 = delta * delta;
-    let c = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0));
-    let s = delta * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * 0.05));
+    let c = 1.0 - d2 * (0.5 - d2 * (1.0 / 24.0));
+    let s = delta - (delta * d2) * (1.0 / 6.0 - d2 * (1.0 / 120.0));
     SinCos {
         sin: sc.sin * c + sc.cos * s,
         cos: sc.cos * c - sc.sin * s,
@@ -104,9 +112,10 @@ impl ResidualGenerator {
         resistance_tc: f64,
     ) -> Self {
         let pole = |tc: f64| if tc > 0.0 { libm::exp(-h / tc) } else { 0.0 };
+        let dead = DeadTime::new(m.dead_time_voltage, m.dead_time_band);
         ResidualGenerator {
             model: DqModel::new(m, h),
-            dead: DeadTime::new(m.dead_time_voltage, m.dead_time_band),
+            dead,
             np: m.np,
             half_h: 0.5 * h,
             k: if correction_tc > 0.0 {
@@ -129,6 +138,8 @@ impl ResidualGenerator {
                 0.0
             },
             learned: 0.0,
+            observer: correction_tc > 0.0 || resistance_tc > 0.0,
+            dead_time: dead.enabled(),
             x: Dq::default(),
             primed: false,
             r: [0.0; 2],
@@ -159,33 +170,45 @@ impl ResidualGenerator {
         let sc = super::trig::sincos(theta);
         let mut x = self.x;
         let mut y_meas = None;
+        // The model's phase currents `C x̂` (before the output injection).
+        let mut x_ab = dq_to_ab(x, sc);
         if let Some((ia, ib)) = current {
             let y = ab_to_dq(ia, ib, sc);
-            if !self.primed {
+            let (ra, rb) = if self.primed {
+                (ia - x_ab.0, ib - x_ab.1)
+            } else {
+                // The first measurement initialises the model: no residual.
                 x = y;
+                x_ab = dq_to_ab(x, sc);
                 self.primed = true;
-            }
-            let nu = Dq {
-                d: y.d - x.d,
-                q: y.q - x.q,
+                (0.0, 0.0)
             };
-            let (ra, rb) = dq_to_ab(nu, sc);
             let lp = self.lp;
             self.r[0] = ra + lp * (self.r[0] - ra);
             self.r[1] = rb + lp * (self.r[1] - rb);
-            // Resistance learning: the part of ν along the model current is what a resistance
-            // error leaves (ΔR i ∥ i); normalised so that at standstill ΔR̂ converges with
-            // `resistance_tc`. An offset or gain fault rotates in d-q and averages out of it.
-            if self.kr > 0.0 {
-                let x2 = x.d * x.d + x.q * x.q;
-                let nrm = 1.0 / (x2 + self.i0_sq);
-                let w = x2 * nrm;
-                let dot = nu.d * x.d + nu.q * x.q;
-                self.dr = (self.dr - self.kr * dot * nrm).clamp(-self.r_lim, self.r_lim);
-                self.learned += (1.0 - self.learned) * w * self.learn_rate;
+            if self.observer {
+                let nu = Dq {
+                    d: y.d - x.d,
+                    q: y.q - x.q,
+                };
+                // Resistance learning: the part of ν along the model current is what a
+                // resistance error leaves (ΔR i ∥ i); normalised so that at standstill ΔR̂
+                // converges with `resistance_tc`. An offset or gain fault rotates in d-q and
+                // averages out of it.
+                if self.kr > 0.0 {
+                    let x2 = x.d * x.d + x.q * x.q;
+                    let nrm = 1.0 / (x2 + self.i0_sq);
+                    let w = x2 * nrm;
+                    let dot = nu.d * x.d + nu.q * x.q;
+                    self.dr = (self.dr - self.kr * dot * nrm).clamp(-self.r_lim, self.r_lim);
+                    self.learned += (1.0 - self.learned) * w * self.learn_rate;
+                }
+                if self.k > 0.0 {
+                    x.d += self.k * nu.d;
+                    x.q += self.k * nu.q;
+                    x_ab = dq_to_ab(x, sc);
+                }
             }
-            x.d += self.k * nu.d;
-            x.q += self.k * nu.q;
             y_meas = Some(y);
         }
         let omega_e = self.np * omega_r;
@@ -194,9 +217,8 @@ impl ResidualGenerator {
             q: v.q - self.dr * x.q,
         };
         let mut u_d_measured = v.d - self.dr * y_meas.map_or(x.d, |y| y.d);
-        if self.primed && self.dead.enabled() {
-            let (ia, ib) = dq_to_ab(x, sc);
-            let e: AlphaBeta = self.dead.error(ia, ib);
+        if self.primed && self.dead_time {
+            let e: AlphaBeta = self.dead.error(x_ab.0, x_ab.1);
             let sc_mid = rotate(sc, omega_e * self.half_h);
             let e = park(e, sc_mid);
             u.d += e.d;

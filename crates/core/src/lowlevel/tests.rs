@@ -329,7 +329,7 @@ pub(crate) mod sim {
     }
 }
 
-use sim::{AC6, Fault, LAB, run};
+use sim::{AC6, Bench, Fault, H, LAB, run};
 
 /// Speed ramps and current (torque) steps, standstill included.
 fn drive_cycle(spec: sim::Spec) -> impl Fn(f64) -> (f64, f64) {
@@ -476,4 +476,69 @@ fn dropouts_give_no_nan_and_raise_nothing() {
         assert!(!s.any_nan);
         assert!(s.events.is_empty(), "{:?}", s.events);
     }
+}
+
+/// Events of 0.5 s at 300 A, 150 rad/s with `lose` blanking channels of the sample at `t`.
+fn lost_signal_events(lose: impl Fn(f64, &mut MotorSample)) -> Vec<(FaultTarget, f64, bool)> {
+    let mut bench = Bench::new(AC6, 11);
+    let mut diag =
+        LowLevelDiagnoser::new(MotorId::Bench, AC6.model(), LowLevelConfig::default(), H).unwrap();
+    let mut events = Vec::new();
+    for k in 0..(0.5 / H) as usize {
+        let t = k as f64 * H;
+        let i = if t < 0.02 { 0.0 } else { 300.0 };
+        let mut s = bench.step(t, i, 150.0, Fault::None);
+        lose(t, &mut s);
+        for c in diag.step(&s).changes.iter() {
+            match c {
+                crate::isolation::EventChange::Began(e) => {
+                    events.push((e.fault, e.detected_at, true))
+                }
+                crate::isolation::EventChange::Ended(e) => {
+                    events.push((e.fault, e.cleared_at.unwrap_or(t), false))
+                }
+            }
+        }
+    }
+    events
+}
+
+#[test]
+fn a_lost_sensor_signal_raises_an_event_on_that_sensor_and_heals() {
+    let bench = MotorId::Bench;
+    let fail = LowLevelConfig::default().debounce.fail_time;
+    for (target, lose) in [
+        (FaultTarget::CurrentB(bench), 1usize),
+        (FaultTarget::CurrentA(bench), 0),
+        (FaultTarget::Position(bench), 2),
+    ] {
+        let events = lost_signal_events(|t, s| {
+            if (0.2..0.25).contains(&t) {
+                match lose {
+                    0 => s.ia = f64::NAN,
+                    1 => s.ib = f64::NAN,
+                    _ => s.theta = f64::NAN,
+                }
+            }
+        });
+        assert_eq!(events.len(), 2, "{target}: {events:?}");
+        let (f, at, began) = events[0];
+        assert!(began && f == target, "{target}: {events:?}");
+        let expected = 0.2 + LOST_SIGNAL_TIME + fail;
+        assert!(
+            (at - expected).abs() < 3.0 * H,
+            "{target}: {at} vs {expected}"
+        );
+        let (f, cleared, began) = events[1];
+        assert!(
+            !began && f == target && cleared > 0.25,
+            "{target}: {events:?}"
+        );
+    }
+}
+
+#[test]
+fn a_sensor_that_never_delivered_raises_nothing() {
+    let events = lost_signal_events(|_, s| s.ib = f64::NAN);
+    assert!(events.is_empty(), "{events:?}");
 }

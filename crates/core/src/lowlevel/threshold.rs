@@ -25,7 +25,8 @@ use super::LowLevelConfig;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Threshold {
     floor: f64,
-    v_r: f64,
+    /// `v_r − v_r_learned`, V/A.
+    v_r_unlearned: f64,
     v_r_learned: f64,
     v_phi: f64,
     v_const: f64,
@@ -41,7 +42,7 @@ impl Threshold {
     pub fn new(m: &MotorModel, c: &LowLevelConfig, r_c: f64, h: f64) -> Self {
         Threshold {
             floor: c.c0 * m.i_max,
-            v_r: c.c_r * m.r,
+            v_r_unlearned: c.c_r * m.r - c.c_r_learned * m.r,
             v_r_learned: c.c_r_learned * m.r,
             v_phi: c.c_phi * m.phi_m,
             v_const: c.c_dt * m.dead_time_voltage + c.v0,
@@ -62,7 +63,7 @@ impl Threshold {
             return f;
         }
         let w = libm::fabs(omega_e);
-        let v_r = self.v_r_learned + (self.v_r - self.v_r_learned) * (1.0 - learned);
+        let v_r = self.v_r_learned + self.v_r_unlearned * (1.0 - learned);
         let dv = v_r * (libm::fabs(id) + libm::fabs(iq)) + self.v_phi * w + self.v_const;
         let th = self.floor + dv / (self.r_total + w * self.ld);
         let decayed = self.held * self.decay;

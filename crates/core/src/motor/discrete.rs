@@ -7,11 +7,25 @@
 //!
 //! With `ω_e` and `u` held over a step `h` ("ω_r pseudo constant", section 3.2) the exact
 //! zero-order-hold solution is `x⁺ = e^{Ah} x + h φ₁(Ah) B u` with `φ₁(M) = (e^M − I) M⁻¹`,
-//! which can be written `x⁺ = x + h φ₁(Ah) (A x + B u)`. `φ₁` is evaluated by its Taylor series
-//! `I + M/2! + M²/3! + M³/4! + M⁴/5!` in Horner form applied to the vector `A x + B u`, so a
-//! step costs four 2×2 matrix-vector products and no division. The first omitted term is
-//! `M⁵/6!`: with `‖Ah‖ ≤ 0.3` (lab motor at 4000 rad/s electrical, 50 µs) its relative size is
-//! 3·10⁻⁶, far below sensor noise.
+//! which can be written `x⁺ = x + h φ₁(Ah) (A x + B u)`. `φ₁` is its Taylor series
+//! `I + M/2! + M²/3! + M³/4! + M⁴/5!`. The first omitted term is `M⁵/6!`: with `‖Ah‖ ≤ 0.3`
+//! (lab motor at 4000 rad/s electrical, 50 µs) its relative size is 3·10⁻⁶, far below sensor
+//! noise.
+//!
+//! Evaluation (Cayley–Hamilton): a 2×2 matrix satisfies `M² = τ M − Δ I` with `τ = tr M`,
+//! `Δ = det M`, so every power is `Mⁿ = pₙ M + qₙ I` and the series is `c₀ I + c₁ M` with
+//!
+//! ```text
+//! c₁ = 1/2 + τ/6 + τ²/24 + τ³/120 − Δ (1/24 + τ/60)
+//! c₀ = 1 − Δ (1/6 + τ/24 + τ²/120) + Δ²/120
+//! ```
+//!
+//! Here `τ = −h (R/L_d + R/L_q)` does not depend on the speed and
+//! `Δ = h² (R²/(L_d L_q) + ω_e²)`, so the constants are computed once and a step costs
+//! `c₀`, `c₁` (a few products in `ω_e²`), `f = A x + B u`, `A f` and
+//! `x⁺ = x + h c₀ f + h² c₁ A f`: about 36 floating-point operations, no division, and a short
+//! dependency chain from `x` to `x⁺` (the same polynomial as the nested Horner form, evaluated
+//! in another order).
 
 use crate::math::park::Dq;
 
@@ -28,20 +42,41 @@ pub struct DqModel {
     inv_ld: f64,
     inv_lq: f64,
     phi_m: f64,
+    /// `Δ = delta0 + delta2 ω_e²`.
+    delta0: f64,
+    delta2: f64,
+    /// `h c₀ = g0 − Δ (g1 − g2 Δ)`.
+    g0: f64,
+    g1: f64,
+    g2: f64,
+    /// `h² c₁ = e0 − e1 Δ`.
+    e0: f64,
+    e1: f64,
 }
 
 impl DqModel {
     /// The model of `m` for steps of `h` seconds (parameters assumed validated).
     pub fn new(m: &MotorModel, h: f64) -> Self {
+        let (r_ld, r_lq) = (m.r / m.ld, m.r / m.lq);
+        let (lq_ld, ld_lq) = (m.lq / m.ld, m.ld / m.lq);
+        let tau = -h * (r_ld + r_lq);
+        let h2 = h * h;
         DqModel {
             h,
-            r_ld: m.r / m.ld,
-            r_lq: m.r / m.lq,
-            lq_ld: m.lq / m.ld,
-            ld_lq: m.ld / m.lq,
+            r_ld,
+            r_lq,
+            lq_ld,
+            ld_lq,
             inv_ld: 1.0 / m.ld,
             inv_lq: 1.0 / m.lq,
             phi_m: m.phi_m,
+            delta0: h2 * r_ld * r_lq,
+            delta2: h2 * lq_ld * ld_lq,
+            g0: h,
+            g1: h * (1.0 / 6.0 + tau / 24.0 + tau * tau / 120.0),
+            g2: h / 120.0,
+            e0: h2 * (0.5 + tau / 6.0 + tau * tau / 24.0 + tau * tau * tau / 120.0),
+            e1: h2 * (1.0 / 24.0 + tau / 60.0),
         }
     }
 
@@ -54,28 +89,21 @@ impl DqModel {
     /// `omega_e` (rad/s), both held over the step.
     #[inline]
     pub fn predict(&self, x: Dq, v: Dq, omega_e: f64) -> Dq {
-        let h = self.h;
-        // M = A h, entries m00..m11.
-        let m00 = -self.r_ld * h;
-        let m01 = omega_e * self.lq_ld * h;
-        let m10 = -omega_e * self.ld_lq * h;
-        let m11 = -self.r_lq * h;
+        let delta = self.delta0 + self.delta2 * (omega_e * omega_e);
+        let hc0 = self.g0 - delta * (self.g1 - self.g2 * delta);
+        let h2c1 = self.e0 - self.e1 * delta;
+        // A's speed-dependent entries.
+        let a01 = omega_e * self.lq_ld;
+        let a10 = -omega_e * self.ld_lq;
         // f = A x + B u.
-        let fd = -self.r_ld * x.d + omega_e * self.lq_ld * x.q + self.inv_ld * v.d;
-        let fq = -omega_e * self.ld_lq * x.d - self.r_lq * x.q
-            + self.inv_lq * (v.q - omega_e * self.phi_m);
-        // w = φ₁(M) f by Horner: w ← f + M w / k for k = 5, 4, 3, 2.
-        let mut wd = fd;
-        let mut wq = fq;
-        for inv_k in [0.2, 0.25, 1.0 / 3.0, 0.5] {
-            let md = m00 * wd + m01 * wq;
-            let mq = m10 * wd + m11 * wq;
-            wd = fd + md * inv_k;
-            wq = fq + mq * inv_k;
-        }
+        let fd = a01 * x.q - self.r_ld * x.d + self.inv_ld * v.d;
+        let fq = a10 * x.d - self.r_lq * x.q + self.inv_lq * (v.q - omega_e * self.phi_m);
+        // A f.
+        let gd = a01 * fq - self.r_ld * fd;
+        let gq = a10 * fd - self.r_lq * fq;
         Dq {
-            d: x.d + h * wd,
-            q: x.q + h * wq,
+            d: x.d + (hc0 * fd + h2c1 * gd),
+            q: x.q + (hc0 * fq + h2c1 * gq),
         }
     }
 }
@@ -118,6 +146,62 @@ mod tests {
             (x.d - i.d).abs() < 1e-9 && (x.q - i.q).abs() < 1e-9,
             "{x:?}"
         );
+    }
+
+    /// The series `x + h Σ Mⁿ f / (n+1)!` by nested Horner products (the direct form).
+    fn horner(m: &MotorModel, h: f64, x: Dq, v: Dq, w: f64) -> Dq {
+        let (a00, a01, a10, a11) = (-m.r / m.ld, w * m.lq / m.ld, -w * m.ld / m.lq, -m.r / m.lq);
+        let fd = a00 * x.d + a01 * x.q + v.d / m.ld;
+        let fq = a10 * x.d + a11 * x.q + (v.q - w * m.phi_m) / m.lq;
+        let (mut wd, mut wq) = (fd, fq);
+        for k in [5.0, 4.0, 3.0, 2.0] {
+            let md = h * (a00 * wd + a01 * wq);
+            let mq = h * (a10 * wd + a11 * wq);
+            wd = fd + md / k;
+            wq = fq + mq / k;
+        }
+        Dq {
+            d: x.d + h * wd,
+            q: x.q + h * wq,
+        }
+    }
+
+    #[test]
+    fn cayley_hamilton_form_equals_the_nested_series() {
+        // Same polynomial, other evaluation order: equal to rounding, over speeds from
+        // standstill to 4000 rad/s and currents with both signs, for both paper motors.
+        let lab = MotorModel {
+            r: 2.0 / 3.0,
+            ld: 0.17e-3,
+            lq: 0.17e-3,
+            phi_m: 1.25e-3,
+            np: 4.0,
+            i_max: 10.0,
+            dead_time_voltage: 0.0,
+            dead_time_band: 0.2,
+        };
+        for m in [ac6(), lab] {
+            let h = 50e-6;
+            let model = DqModel::new(&m, h);
+            for k in 0..200 {
+                let w = -4000.0 + 40.0 * k as f64;
+                let x = Dq {
+                    d: -0.3 * m.i_max * libm::sin(0.7 * k as f64),
+                    q: m.i_max * libm::cos(0.3 * k as f64),
+                };
+                let v = Dq {
+                    d: 3.0 * libm::cos(1.1 * k as f64),
+                    q: w * m.phi_m + 2.0 * libm::sin(0.9 * k as f64),
+                };
+                let a = model.predict(x, v, w);
+                let b = horner(&m, h, x, v, w);
+                let tol = 1e-13 * m.i_max;
+                assert!(
+                    (a.d - b.d).abs() < tol && (a.q - b.q).abs() < tol,
+                    "{a:?} {b:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -17,6 +17,9 @@ const SQRT3_INV: f64 = 0.577_350_269_189_625_8;
 pub struct DeadTime {
     dv: f64,
     inv_band: f64,
+    /// `−dv / 3` and `−dv / √3`: the Clarke factors with the magnitude folded in.
+    k_alpha: f64,
+    k_beta: f64,
 }
 
 impl DeadTime {
@@ -25,6 +28,8 @@ impl DeadTime {
         DeadTime {
             dv,
             inv_band: if band > 0.0 { 1.0 / band } else { 0.0 },
+            k_alpha: -dv * (1.0 / 3.0),
+            k_beta: -dv * SQRT3_INV,
         }
     }
 
@@ -36,12 +41,13 @@ impl DeadTime {
     /// The α-β voltage error (V) for phase currents `ia`, `ib` (A; `ic = −ia − ib`).
     #[inline]
     pub fn error(&self, ia: f64, ib: f64) -> AlphaBeta {
-        let e = |i: f64| -self.dv * (i * self.inv_band).clamp(-1.0, 1.0);
-        let (ea, eb, ec) = (e(ia), e(ib), e(-ia - ib));
-        // Clarke of the differential part: α = ea − mean, β = (eb − ec)/√3.
+        // Per phase −dv · sat(i / band); Clarke of the differential part: α = ea − mean,
+        // β = (eb − ec)/√3, with −dv taken out of the sum.
+        let sat = |i: f64| (i * self.inv_band).clamp(-1.0, 1.0);
+        let (sa, sb, sc) = (sat(ia), sat(ib), sat(-ia - ib));
         AlphaBeta {
-            alpha: (2.0 * ea - eb - ec) * (1.0 / 3.0),
-            beta: (eb - ec) * SQRT3_INV,
+            alpha: self.k_alpha * ((sa + sa) - (sb + sc)),
+            beta: self.k_beta * (sb - sc),
         }
     }
 }

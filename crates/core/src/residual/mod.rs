@@ -13,6 +13,7 @@ pub mod gps;
 pub mod inputs;
 pub mod kx;
 pub mod lateral;
+pub mod radius;
 pub mod wheel;
 pub mod yaw_offset;
 
@@ -23,6 +24,7 @@ use crate::vehicle::slip::{longitudinal_slips, wheel_frame_speeds};
 use crate::vehicle::wheel::ROLLING_FADE_SPEED;
 use inputs::{ConditionedInputs, channel as ch};
 use kx::{KxEstimator, KxSettings};
+use radius::{RadiusSettings, RollingRadius};
 use yaw_offset::{YawOffset, YawOffsetSettings};
 
 /// Number of high-level residuals.
@@ -133,6 +135,8 @@ pub struct ResidualSettings {
     /// Longitudinal-accelerometer offset compensation of the `k_x` regression and the loads
     /// ([`yaw_offset`] applied to r6: `a_x − v̇_x` while driving straight is the offset).
     pub ax_offset: YawOffsetSettings,
+    /// Rolling-radius calibration of the slips ([`radius`]).
+    pub radius: RadiusSettings,
     /// Largest steering angle at which the offsets are learnt, rad.
     pub straight_steer: f64,
     /// Time of straight-ahead steering before the offsets are learnt, s.
@@ -203,6 +207,10 @@ struct Derived {
     /// `m l_r / (l C_f)` with the front tires' own axle stiffness
     /// `C_f = C_αf / (1 − C_αf e / 2)`: front tire slip angle per m/s², s²/m.
     front_tire_lateral: f64,
+    /// `1 / r_eff`, 1/m.
+    inv_r_eff: f64,
+    /// `1 / ε_x`.
+    inv_eps_x: f64,
 }
 
 impl Derived {
@@ -214,6 +222,8 @@ impl Derived {
             inv_i_w: 1.0 / p.i_w,
             inv_wheelbase: 1.0 / p.wheelbase(),
             inv_r_m: 1.0 / (p.r_eff * p.mass),
+            inv_r_eff: 1.0 / p.r_eff,
+            inv_eps_x: 1.0 / p.eps_x,
             front_lateral: 0.5 * p.mass * p.lr / p.wheelbase(),
             rear_lateral: p.mass * p.lf / (p.wheelbase() * p.c_alpha_r),
             front_tire_lateral: {
@@ -242,6 +252,7 @@ pub struct ResidualGenerator {
     gps: gps::GpsResidual,
     yaw_offset: YawOffset,
     ax_offset: YawOffset,
+    radius: RollingRadius,
     /// r6 of the previous step, m/s².
     last_r6: f64,
     /// Steps for which the online `k_x` is still held (see [`ResidualGenerator::hold_kx`]).
@@ -266,6 +277,7 @@ impl ResidualGenerator {
             gps: gps::GpsResidual::new(dt, s.gps_tc, s.gps_stale_time),
             yaw_offset: YawOffset::new(&s.yaw_offset, dt),
             ax_offset: YawOffset::new(&s.ax_offset, dt),
+            radius: RollingRadius::new(&s.radius, dt),
             last_r6: 0.0,
             kx_hold: 0,
             kx_hold_samples: holdoff_samples(s.kx.hold_time, dt),
@@ -287,6 +299,16 @@ impl ResidualGenerator {
     pub fn hold_kx(&mut self, hold: bool) {
         if hold {
             self.kx_hold = self.kx_hold_samples;
+        }
+    }
+
+    /// Holds the rolling-radius calibration of every wheel from now for its hold time
+    /// when `hold` (a residual is over threshold: whatever the fault, the slips it touches
+    /// must not be learnt as radii).
+    #[inline]
+    pub fn hold_radius(&mut self, hold: bool) {
+        if hold {
+            self.radius.hold(0b1111);
         }
     }
 
@@ -331,7 +353,9 @@ impl ResidualGenerator {
         let wheel_steer = p.wheelbase() * yaw / v_div - alpha_r + d.front_tire_lateral * f.ay;
         let vy = p.lr * yaw - f.vx * alpha_r;
         let vc = wheel_frame_speeds(f.vx, vy, yaw, wheel_steer, p.lf, d.half_tracks);
-        let kappa = longitudinal_slips(p.r_eff, &f.omega, &vc, slip_gate);
+        let raw_kappa = longitudinal_slips(p.r_eff, &f.omega, &vc, slip_gate);
+        let delta = self.radius.offsets();
+        let kappa = [0, 1, 2, 3].map(|i| raw_kappa[i] - delta[i]);
         // r6 = a_x − v̇_x (+ ψ̇ v_y) while driving straight is the accelerometer's offset.
         let ax_ok = yaw_ok && x.valid & ch::AX != 0;
         let ax_offset = self.ax_offset.update(self.last_r6, 0.0, ax_ok);
@@ -372,7 +396,10 @@ impl ResidualGenerator {
             .iter_mut()
             .zip(r_nom.iter_mut())
             .zip(fx.iter_mut().zip(fx_nom.iter_mut()));
-        for (((t, z), ((tq, w), wd)), ((a, b), (fo, fnom))) in per_wheel.zip(outs) {
+        let mut u = [0.0; 4];
+        for ((((t, z), ((tq, w), wd)), ((a, b), (fo, fnom))), u) in
+            per_wheel.zip(outs).zip(u.iter_mut())
+        {
             let base = z * t;
             *fo = kx * base;
             *fnom = p.k_x * base;
@@ -380,7 +407,25 @@ impl ResidualGenerator {
             let free = tq - f_roll * z * s;
             *a = (free - p.r_eff * *fo) * d.inv_i_w - wd;
             *b = (free - p.r_eff * *fnom) * d.inv_i_w - wd;
+            // The force the wheel's own dynamics give, as a share of the nominal peak
+            // (rolling-radius calibration, `radius`).
+            let fz_kx = p.k_x * z;
+            *u = if fz_kx > 0.0 {
+                (free - p.i_w * wd) * d.inv_r_eff / fz_kx
+            } else {
+                f64::INFINITY
+            };
         }
+        let mut radius_ok = 0u8;
+        if yaw_ok && slip_ok && usable & WHEEL_COMMON == WHEEL_COMMON {
+            for i in 0..4 {
+                let own = (ch::OMEGA_FL | ch::TORQUE_FL) << i;
+                if usable & own == own {
+                    radius_ok |= 1 << i;
+                }
+            }
+        }
+        self.radius.update(&raw_kappa, &u, d.inv_eps_x, radius_ok);
 
         // r5-r7 (eqs. 20-23).
         let v_model = if x.vx > v_gate { x.vx } else { v_gate };

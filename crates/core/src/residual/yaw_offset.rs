@@ -84,6 +84,16 @@ impl YawOffset {
         self.offset
     }
 
+    /// The same estimator without the running-mean start: exponential forgetting with
+    /// `Δt / T_b` from the first update, so the estimate starts from 0 (the nominal) and a
+    /// fault present at the start is learnt only at that slow rate.
+    pub fn without_running_mean(mut self) -> Self {
+        if self.gain > 0.0 {
+            self.n = 1.0 / self.gain;
+        }
+        self
+    }
+
     /// The current estimate, rad/s.
     #[inline]
     pub fn value(&self) -> f64 {
