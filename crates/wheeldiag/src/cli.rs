@@ -64,6 +64,10 @@ pub enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Run a Monte Carlo campaign (docs/campaigns.md): metrics.json, index.html; `merge` combines shards.
+    Campaign(crate::campaign::CampaignArgs),
+    /// Choose thresholds and debounce from a campaign's runs without faults.
+    Calibrate(crate::campaign::CalibrateArgs),
     /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
     Presets {
         /// Show only this preset.
@@ -153,6 +157,8 @@ pub fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Campaign(args) => crate::campaign::command(args, cli.quiet),
+        Command::Calibrate(args) => crate::campaign::calibrate_command(args, cli.quiet),
         Command::Presets { name } => {
             print!("{}", crate::presets_cmd::listing(name.as_deref())?);
             Ok(())

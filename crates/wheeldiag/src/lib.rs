@@ -5,16 +5,17 @@
 //! - [`cli`]: arguments (clap) and dispatch;
 //! - [`simulate`]: `wheeldiag simulate`, with [`collect`] (the run observer writing traces and
 //!   logs), [`figures`] (the PNG plots of a run), [`record`] (logs of spec/channels.md);
-//! - [`paper`]: `wheeldiag paper`, every paper experiment in one HTML report, scored by [`score`]
-//!   (the rules of spec/diagnosis-output.md);
-//! - [`presets_cmd`]: `wheeldiag presets`;
-//! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md);
-//! - [`plot`]: figures on plotters with an embedded font;
 //! - [`diagnose`]: `wheeldiag diagnose`, replaying a recording ([`replay`]: logs merged by time
 //!   into live sample order) through the same [`diagnose_run`] session as `simulate`;
-//! - [`log`]: measurement logs as streams of named rows (CSV; Parquet and MDF4 plug in);
+//! - [`presets_cmd`]: `wheeldiag presets`;
+//! - [`paper`]: `wheeldiag paper`, every paper scenario run and reported on one HTML page,
+//!   scored by [`score`] (the scoring rules of spec/diagnosis-output.md);
+//! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md);
+//! - [`plot`]: figures on plotters with an embedded font;
+//! - [`log`]: measurement logs (CSV, Parquet, MDF4) as streams of named rows;
 //! - [`output`], [`table`]: atomic output folders, trace tables.
 
+pub mod campaign;
 pub mod cli;
 pub mod collect;
 pub mod diagnose;

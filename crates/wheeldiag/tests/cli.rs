@@ -547,6 +547,195 @@ fn an_mf4_recording_replays_to_the_live_diagnosis_and_a_corrupt_one_is_named() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+const TINY_CAMPAIGN: &str = r#"
+name = "tiny"
+seed = 5
+runs = 4
+fault_free = 0.25
+duration = 0.5
+[initial]
+vx = [8.0, 12.0]
+[driver]
+modes = ["throttle", "speed"]
+manoeuvres = ["straight", "sine"]
+[deviation]
+mass = 0.05
+[faults]
+targets = ["sensor.*", "motor.*.current_a"]
+onset = [0.1, 0.25]
+duration = [0.1, 0.2]
+"#;
+
+#[test]
+fn campaign_shards_merge_to_the_unsharded_metrics_whatever_the_jobs() {
+    let d = scratch("campaign");
+    let file = write(&d, "tiny.toml", TINY_CAMPAIGN);
+    let f = file.to_str().unwrap();
+    let run = |extra: &[&str], out: &str| {
+        let o = d.join(out);
+        let mut args = vec!["-q", "campaign", f, "--out", o.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let r = wheeldiag(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        o
+    };
+    let whole = run(&["--jobs", "2"], "whole");
+    let serial = run(&["--jobs", "1"], "serial");
+    let s1 = run(&["--shard", "1/2"], "s1");
+    let s2 = run(&["--shard", "2/2"], "s2");
+    let merged = d.join("merged");
+    let r = wheeldiag(&[
+        "-q",
+        "campaign",
+        "merge",
+        s1.to_str().unwrap(),
+        s2.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let read = |p: &Path| std::fs::read_to_string(p.join("metrics.json")).unwrap();
+    assert_eq!(read(&whole), read(&serial), "--jobs changes metrics.json");
+    assert_eq!(
+        read(&whole),
+        read(&merged),
+        "merged shards differ from one run"
+    );
+    assert_ne!(read(&whole), read(&s1));
+    let m: serde_json::Value = serde_json::from_str(&read(&whole)).unwrap();
+    assert_eq!(
+        (m["runs"].as_u64(), m["fault_free_runs"].as_u64()),
+        (Some(4), Some(1))
+    );
+    assert_eq!(m["faults"].as_u64(), Some(3));
+    for k in [
+        "detection_rate",
+        "isolation_accuracy",
+        "false_alarms",
+        "fault_free_hours",
+        "false_alarms_per_hour",
+        "delay_ms",
+        "confusion",
+        "per_target",
+    ] {
+        assert!(m.get(k).is_some(), "metrics.json lacks {k}");
+    }
+    let html = std::fs::read_to_string(whole.join("index.html")).unwrap();
+    assert!(html.contains("Confusion matrix") && html.contains("Worst runs"));
+    // Every worst run is a scenario `simulate` accepts as it stands.
+    for w in m["worst"].as_array().unwrap() {
+        let name = w["name"].as_str().unwrap();
+        let scen = whole.join("worst").join(format!("{name}.toml"));
+        let r = wheeldiag(&[
+            "-q",
+            "simulate",
+            scen.to_str().unwrap(),
+            "--out",
+            d.join(name).to_str().unwrap(),
+            "--no-plots",
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    // A slice of another campaign is refused.
+    let other = write(
+        &d,
+        "other.toml",
+        &TINY_CAMPAIGN.replace("seed = 5", "seed = 6"),
+    );
+    let o2 = d.join("o2");
+    let r = wheeldiag(&[
+        "-q",
+        "campaign",
+        other.to_str().unwrap(),
+        "--shard",
+        "2/2",
+        "--out",
+        o2.to_str().unwrap(),
+    ]);
+    assert!(r.status.success());
+    let r = wheeldiag(&[
+        "-q",
+        "campaign",
+        "merge",
+        s1.to_str().unwrap(),
+        o2.to_str().unwrap(),
+        "--out",
+        d.join("bad").to_str().unwrap(),
+    ]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("another campaign"));
+}
+
+#[test]
+fn baseline_variants_and_calibrated_thresholds_run_end_to_end() {
+    let d = scratch("campaign-baseline");
+    let file = write(&d, "tiny.toml", TINY_CAMPAIGN);
+    let out = d.join("base");
+    let r = wheeldiag(&[
+        "-q",
+        "campaign",
+        file.to_str().unwrap(),
+        "--baseline",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let variants = m["variants"].as_object().unwrap();
+    for v in ["full", "fixed", "high-r1-r4", "low-only"] {
+        let f = &variants[v];
+        assert_eq!(f["faults"].as_u64(), Some(3), "{v}");
+        assert!(f.get("false_alarms_per_hour").is_some(), "{v}");
+    }
+    // The prior art cannot name a motor current sensor: it never isolates `motor.*.current_a`.
+    let confusion = &variants["high-r1-r4"]["confusion"];
+    for (injected, row) in confusion.as_object().unwrap() {
+        if injected.contains("current_a") {
+            assert!(row.get(injected).is_none(), "{row}");
+        }
+    }
+    // Calibration writes a [diagnosis] table that a campaign accepts as it stands.
+    let cal = d.join("cal.toml");
+    let r = wheeldiag(&[
+        "-q",
+        "calibrate",
+        file.to_str().unwrap(),
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let table = std::fs::read_to_string(&cal).unwrap();
+    assert!(
+        table.contains("[diagnosis]") && table.contains("\"threshold.r9.cv\""),
+        "{table}"
+    );
+    let with = write(&d, "calibrated.toml", &format!("{TINY_CAMPAIGN}\n{table}"));
+    let r = wheeldiag(&[
+        "-q",
+        "campaign",
+        with.to_str().unwrap(),
+        "--out",
+        d.join("cal-run").to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
+#[test]
+fn campaign_file_errors_name_key_and_line() {
+    let d = scratch("campaign-bad");
+    let file = write(&d, "bad.toml", "name = \"x\"\nruns = 2\n[road]\nmu = 3.0\n");
+    let r = wheeldiag(&[
+        "campaign",
+        file.to_str().unwrap(),
+        "--out",
+        d.join("o").to_str().unwrap(),
+    ]);
+    assert!(!r.status.success());
+    let e = String::from_utf8_lossy(&r.stderr);
+    assert!(e.contains("line 4") && e.contains("road.mu"), "{e}");
+}
+
 /// Simulates `text` with `--record --format FORMAT`, then diagnoses the recording; returns
 /// (scratch folder, live run, replay).
 #[cfg_attr(not(feature = "parquet"), allow(dead_code))]
