@@ -10,6 +10,7 @@ use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
 use wheeldiag_sim::scenario::{ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta};
@@ -184,10 +185,6 @@ impl MappedLog {
         })
     }
 
-    fn rows_hint(&self) -> Option<u64> {
-        self.src.rows_hint()
-    }
-
     /// The next row in our channel order (index 0 is `t`); `None` at the end.
     fn next(&mut self) -> Result<Option<Row>> {
         if self.gap_left > 0 {
@@ -291,11 +288,126 @@ pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
     Ok((v, m))
 }
 
-/// Streams the recording into `sink` in live order.
+/// Rows per batch handed from a log's reader thread to the merge.
+const BATCH_ROWS: usize = 2048;
+/// Batches queued per log: with the one being filled, the one being merged and the recycled
+/// ones, a log holds at most about `2 * QUEUE + 2` batches (0.25 MiB each) whatever its length.
+const QUEUE: usize = 2;
+
+/// What a log's reader thread knows at the end of the log.
+#[derive(Clone, Copy)]
+struct LogEnd {
+    flagged: u64,
+    last_t: f64,
+    dt: Option<f64>,
+}
+
+/// From a reader thread to the merge, in log order.
+enum Msg {
+    Rows(Vec<Row>),
+    End(LogEnd),
+    Failed(anyhow::Error),
+}
+
+/// Reads `log` to its end in batches (its reader thread): batches go out on `tx`, drained ones
+/// come back on `back` to be refilled; the first error ends the log. Returns early if the merge
+/// has stopped listening.
+fn pump(mut log: MappedLog, tx: SyncSender<Msg>, back: Receiver<Vec<Row>>) {
+    loop {
+        let mut batch = back
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS));
+        batch.clear();
+        let mut failed = None;
+        while batch.len() < BATCH_ROWS {
+            match log.next() {
+                Ok(Some(r)) => batch.push(r),
+                Ok(None) => break,
+                Err(e) => {
+                    failed = Some(e);
+                    break;
+                }
+            }
+        }
+        let full = batch.len() == BATCH_ROWS;
+        if !batch.is_empty() && tx.send(Msg::Rows(batch)).is_err() {
+            return;
+        }
+        let last = match failed {
+            Some(e) => Msg::Failed(e),
+            None if full => continue,
+            None => Msg::End(LogEnd {
+                flagged: log.flagged,
+                last_t: log.last_t,
+                dt: log.dt,
+            }),
+        };
+        let _ = tx.send(last);
+        return;
+    }
+}
+
+/// The merge's end of one log read on its own thread: its rows in order, then its end.
+struct Stream {
+    rx: Receiver<Msg>,
+    back: SyncSender<Vec<Row>>,
+    batch: Vec<Row>,
+    pos: usize,
+    end: Option<LogEnd>,
+}
+
+impl Stream {
+    /// Starts reading `log` on a thread of `scope`.
+    fn spawn<'s>(scope: &'s std::thread::Scope<'s, '_>, log: MappedLog) -> Self {
+        let (tx, rx) = sync_channel(QUEUE);
+        let (back, back_rx) = sync_channel(QUEUE);
+        scope.spawn(move || pump(log, tx, back_rx));
+        Stream {
+            rx,
+            back,
+            batch: Vec::new(),
+            pos: 0,
+            end: None,
+        }
+    }
+
+    /// The next row in our channel order; `None` at the end (errors in log order, as
+    /// [`MappedLog::next`] gives them).
+    fn next(&mut self) -> Result<Option<Row>> {
+        loop {
+            if let Some(r) = self.batch.get(self.pos) {
+                self.pos += 1;
+                return Ok(Some(*r));
+            }
+            if self.end.is_some() {
+                return Ok(None);
+            }
+            let drained = std::mem::take(&mut self.batch);
+            if drained.capacity() > 0 {
+                // A full return queue just drops the batch.
+                let _ = self.back.try_send(drained);
+            }
+            match self.rx.recv() {
+                Ok(Msg::Rows(b)) => {
+                    self.batch = b;
+                    self.pos = 0;
+                }
+                Ok(Msg::End(e)) => self.end = Some(e),
+                Ok(Msg::Failed(e)) => return Err(e),
+                Err(_) => bail!("a log's reader thread stopped without an end"),
+            }
+        }
+    }
+}
+
+/// Streams the recording into `sink` in live order. Each log is decoded on its own thread
+/// (they are independent streams until the merge by time), in batches through bounded queues,
+/// so memory stays flat; the merge, and so everything `sink` sees, is the same as reading the
+/// logs one row at a time.
 pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySummary> {
     let channels = &rec.meta.channels;
     let rates = rec.meta.rates;
-    let mut vehicle = match &rec.vehicle {
+    let vehicle = match &rec.vehicle {
         Some(p) => Some(MappedLog::open(
             p,
             &VEHICLE_COLUMNS,
@@ -304,7 +416,7 @@ pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySumma
         )?),
         None => None,
     };
-    let mut motors = rec
+    let motors = rec
         .motors
         .iter()
         .map(|(id, p)| {
@@ -319,7 +431,25 @@ pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySumma
             ))
         })
         .collect::<Result<Vec<_>>>()?;
-    let _ = vehicle.as_ref().map(MappedLog::rows_hint);
+    // The streams (the receiving ends) are dropped when `merge` returns, before the scope
+    // joins the reader threads: a reader blocked on a full queue then stops.
+    std::thread::scope(|scope| {
+        let vehicle = vehicle.map(|v| Stream::spawn(scope, v));
+        let motors = motors
+            .into_iter()
+            .map(|(id, m)| (id, Stream::spawn(scope, m)))
+            .collect();
+        merge(rec, vehicle, motors, sink)
+    })
+}
+
+/// The merge of [`replay`]: the streams' rows by time into `sink`.
+fn merge(
+    rec: &Recording,
+    mut vehicle: Option<Stream>,
+    mut motors: Vec<(MotorId, Stream)>,
+    sink: &mut impl SampleSink,
+) -> Result<ReplaySummary> {
     let delay = rec.meta.voltage_delay_samples as usize;
     let park_shift = match rec.meta.park {
         ParkConvention::QOnA => 0.0,
@@ -406,13 +536,18 @@ pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySumma
             m_heads[i] = motors[i].1.next()?;
         }
     }
-    summary.flagged = vehicle.as_ref().map_or(0, |v| v.flagged)
-        + motors.iter().map(|(_, m)| m.flagged).sum::<u64>();
+    let end = |s: &Stream| s.end;
+    summary.flagged = vehicle.as_ref().and_then(end).map_or(0, |e| e.flagged)
+        + motors
+            .iter()
+            .filter_map(|(_, m)| end(m))
+            .map(|e| e.flagged)
+            .sum::<u64>();
     // The run lasted until one period after its last sample (of the vehicle log in a vehicle
     // recording, of the motor log on the bench), as `simulate` counts it.
     let main_log = match rec.meta.kind {
-        ScenarioKind::Vehicle => vehicle.as_ref(),
-        ScenarioKind::MotorBench => motors.first().map(|(_, m)| m),
+        ScenarioKind::Vehicle => vehicle.as_ref().and_then(end),
+        ScenarioKind::MotorBench => motors.first().and_then(|(_, m)| end(m)),
     };
     summary.duration = match main_log {
         Some(m) if m.last_t.is_finite() => m.last_t + m.dt.unwrap_or(0.0),

@@ -132,7 +132,7 @@ pub struct SimulateReport {
 }
 
 /// Writes `meta.toml` of a recording: the hardware tables of the scenario (spec/channels.md).
-fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
+pub fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
     let mut doc = toml::Table::new();
     doc.insert("kind".into(), s.kind.as_str().into());
     doc.insert("scenario".into(), s.name.clone().into());

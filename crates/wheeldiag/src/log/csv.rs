@@ -5,13 +5,13 @@
 use super::{LogError, RowSink, RowSource};
 use std::fmt::Write as _;
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
 
-/// A CSV log being read, one record at a time.
-pub struct CsvSource {
+/// A CSV log being read, one record at a time, from a file (or any reader).
+pub struct CsvSource<R = BufReader<File>> {
     path: PathBuf,
-    reader: ::csv::Reader<std::io::BufReader<File>>,
+    reader: ::csv::Reader<R>,
     columns: Vec<String>,
     record: ::csv::ByteRecord,
     row: u64,
@@ -37,11 +37,19 @@ impl CsvSource {
     pub fn open(path: &Path) -> Result<Self, LogError> {
         let file = File::open(path).map_err(io(path))?;
         let size = file.metadata().map(|m| m.len()).ok();
+        Self::from_reader(BufReader::with_capacity(1 << 16, file), path, size)
+    }
+}
+
+impl<R: Read> CsvSource<R> {
+    /// Reads the CSV log in `input` and its header; `path` names it in errors, `size` (bytes,
+    /// if known) gives the row-count estimate.
+    pub fn from_reader(input: R, path: &Path, size: Option<u64>) -> Result<Self, LogError> {
         let mut reader = ::csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(false)
             .buffer_capacity(1 << 16)
-            .from_reader(std::io::BufReader::with_capacity(1 << 16, file));
+            .from_reader(input);
         let header = reader.headers().map_err(|e| malformed(path, e))?;
         let columns: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
         if columns.is_empty() || columns.iter().all(String::is_empty) {
@@ -63,16 +71,18 @@ impl CsvSource {
     }
 }
 
-/// Parses one field: empty or `NaN` is missing.
+/// Parses one field: empty, `NaN` or an infinity (not a measurement) is missing.
 fn parse_field(bytes: &[u8]) -> Option<f64> {
     let text = std::str::from_utf8(bytes).ok()?.trim();
     if text.is_empty() || text.eq_ignore_ascii_case("nan") {
         return Some(f64::NAN);
     }
-    text.parse::<f64>().ok()
+    text.parse::<f64>()
+        .ok()
+        .map(|v| if v.is_finite() { v } else { f64::NAN })
 }
 
-impl RowSource for CsvSource {
+impl<R: Read + Send> RowSource for CsvSource<R> {
     fn columns(&self) -> &[String] {
         &self.columns
     }

@@ -1,12 +1,14 @@
-//! Measurement logs in any of the formats of `spec/channels.md` (CSV now; Parquet and MDF4 plug
-//! in behind the same two traits): a log is a stream of rows of named `f64` channels, `NaN`
-//! where a sample is missing. Readers stream (constant memory whatever the log's length);
-//! writers append row by row.
+//! Measurement logs in any of the formats of `spec/channels.md` (CSV, Parquet, MDF4, behind the
+//! same two traits): a log is a stream of rows of named `f64` channels, each a finite number or
+//! `NaN` where a sample is missing (an infinity in a file reads as missing). Readers stream
+//! (constant memory whatever the log's length); writers append row by row.
 
 pub mod csv;
 pub mod mf4;
 #[cfg(feature = "parquet")]
 pub mod parquet;
+#[cfg(test)]
+mod robustness_tests;
 
 use std::path::{Path, PathBuf};
 
@@ -93,8 +95,8 @@ pub enum LogError {
     },
 }
 
-/// A stream of rows.
-pub trait RowSource {
+/// A stream of rows (`Send`: a replay reads each log on its own thread).
+pub trait RowSource: Send {
     /// Channel names, in row order.
     fn columns(&self) -> &[String];
     /// Reads the next row into `row` (one value per column, `NaN` for a missing sample);

@@ -301,7 +301,12 @@ impl RowSource for ParquetSource {
         let n = self.buffers.len().min(row.len());
         let (values, rest) = row.split_at_mut(n);
         for (slot, col) in values.iter_mut().zip(&self.buffers) {
-            *slot = col.get(pos).copied().unwrap_or(f64::NAN);
+            // An infinity is no measurement: missing, like a null.
+            *slot = col
+                .get(pos)
+                .copied()
+                .filter(|v| v.is_finite())
+                .unwrap_or(f64::NAN);
         }
         rest.fill(f64::NAN);
         Ok(true)

@@ -16,11 +16,15 @@ pub fn diagnose(text: &str) -> DiagnosisFile {
     run(text).diagnosis
 }
 
-/// A scenario file of the repository (`scenarios/...`).
+/// A scenario file of the repository (`scenarios/...`). The crate folder is taken from the
+/// environment cargo gives the running test, not the one it was compiled in: a test binary
+/// reused from a shared target folder by another checkout must read that checkout's files
+/// (regression: a worktree's path baked in by `env!` failed every test after it was removed).
 pub fn repo_scenario(path: &str) -> String {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path);
+    let crate_dir = std::env::var_os("CARGO_MANIFEST_DIR")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")));
+    let p = crate_dir.join("../..").join(path);
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 

@@ -123,7 +123,7 @@ impl<R: Read + Seek> Mf4Source<R> {
     }
 }
 
-impl<R: Read + Seek> RowSource for Mf4Source<R> {
+impl<R: Read + Seek + Send> RowSource for Mf4Source<R> {
     fn columns(&self) -> &[String] {
         &self.columns
     }
@@ -163,7 +163,9 @@ impl<R: Read + Seek> RowSource for Mf4Source<R> {
         }
         let mut slots = row.iter_mut();
         for (slot, d) in slots.by_ref().zip(&self.decoders) {
-            *slot = d.decode(rec, self.index);
+            let v = d.decode(rec, self.index);
+            // An infinity (a float channel, a conversion's division by zero) is no measurement.
+            *slot = if v.is_finite() { v } else { f64::NAN };
         }
         slots.for_each(|s| *s = f64::NAN);
         self.lo += self.record_len;
