@@ -176,6 +176,7 @@ impl Collector {
             },
             motor_samples: motor_rows,
             motor_stride,
+            traces: true,
         };
         let diagnosis = match diagnosis {
             Some(make) => Some(make(&spec)?),

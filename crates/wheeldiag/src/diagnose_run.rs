@@ -137,6 +137,9 @@ pub struct TraceSpec<'a> {
     pub motor_samples: u64,
     /// Every how many motor samples one goes to the low-level CSV trace.
     pub motor_stride: u64,
+    /// Keep residual traces at all (`false`: events only, as a campaign needs: no table is
+    /// made, `dir` is ignored).
+    pub traces: bool,
 }
 
 /// A running diagnosis.
@@ -161,12 +164,16 @@ impl DiagnosisRun {
     ) -> Result<Self> {
         let diag = Diagnoser::new_vehicle(model, motor, config, vehicle_dt, motor_dt)
             .map_err(|e| anyhow!("diagnosis: {e}"))?;
-        let high_trace = Some(Table::new(
-            RESIDUAL_TRACE.to_vec(),
-            trace.dir.map(|d| d.join("residuals.csv")).as_deref(),
-            trace.vehicle_samples,
-            1,
-        )?);
+        let high_trace = if trace.traces {
+            Some(Table::new(
+                RESIDUAL_TRACE.to_vec(),
+                trace.dir.map(|d| d.join("residuals.csv")).as_deref(),
+                trace.vehicle_samples,
+                1,
+            )?)
+        } else {
+            None
+        };
         Self::build(diag, high_trace, vec!["fl", "fr", "rl", "rr"], trace)
     }
 
@@ -188,7 +195,8 @@ impl DiagnosisRun {
         low_names: Vec<&'static str>,
         trace: &TraceSpec<'_>,
     ) -> Result<Self> {
-        let low_traces = low_names
+        let kept: &[&'static str] = if trace.traces { &low_names } else { &[] };
+        let low_traces = kept
             .iter()
             .map(|m| {
                 Table::new(

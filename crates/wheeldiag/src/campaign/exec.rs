@@ -274,6 +274,7 @@ pub fn diagnose_variants(
         vehicle_samples: (s.duration * s.rates.vehicle).ceil() as u64 + 1,
         motor_samples: (s.duration * s.rates.motor_control).ceil() as u64 + 1,
         motor_stride: u64::from(s.rates.motor_steps_per_vehicle_sample()),
+        traces: false,
     };
     let mut run_variants: Vec<Variant> = variants
         .iter()
