@@ -253,6 +253,8 @@ pub struct ResidualGenerator {
     yaw_offset: YawOffset,
     ax_offset: YawOffset,
     radius: RollingRadius,
+    /// `LP{v_c}`: the wheel-frame speeds through the input filter's low-pass.
+    vc_filter: crate::math::filter::LowPassBank<4>,
     /// r6 of the previous step, m/s².
     last_r6: f64,
     /// Steps for which the online `k_x` is still held (see [`ResidualGenerator::hold_kx`]).
@@ -278,6 +280,7 @@ impl ResidualGenerator {
             yaw_offset: YawOffset::new(&s.yaw_offset, dt),
             ax_offset: YawOffset::new(&s.ax_offset, dt),
             radius: RollingRadius::new(&s.radius, dt),
+            vc_filter: crate::math::filter::LowPassBank::new(dt, s.filter_tc),
             last_r6: 0.0,
             kx_hold: 0,
             kx_hold_samples: holdoff_samples(s.kx.hold_time, dt),
@@ -351,8 +354,20 @@ impl ResidualGenerator {
         let alpha_r = d.rear_lateral * f.ay;
         let v_div = if f.vx > slip_gate { f.vx } else { slip_gate };
         let wheel_steer = p.wheelbase() * yaw / v_div - alpha_r + d.front_tire_lateral * f.ay;
-        let vy = p.lr * yaw - f.vx * alpha_r;
-        let vc = wheel_frame_speeds(f.vx, vy, yaw, wheel_steer, p.lf, d.half_tracks);
+        // The wheel-frame speeds are formed from this sample's conditioned inputs and then
+        // filtered like `ω` (`LP{v_c}`), not formed from filtered inputs: `v_c` is a product
+        // (`v_x cos δ_w`, `ψ̇ b`, `(v_y + l_f ψ̇) sin δ_w`), and a product of lagged signals is
+        // not the lagged product. In a 0.3 Hz sine at 5 m/s that difference was a front slip
+        // error of 5e-4, several times the driving slip; with both sides of the ratio lagged
+        // alike (`LP{r ω} / LP{v_c}`) it cancels to first order.
+        let raw_yaw = x.yaw_rate - offset;
+        let raw_alpha_r = d.rear_lateral * x.ay;
+        let raw_v_div = if x.vx > slip_gate { x.vx } else { slip_gate };
+        let raw_steer =
+            p.wheelbase() * raw_yaw / raw_v_div - raw_alpha_r + d.front_tire_lateral * x.ay;
+        let raw_vy = p.lr * raw_yaw - x.vx * raw_alpha_r;
+        let vc_raw = wheel_frame_speeds(x.vx, raw_vy, raw_yaw, raw_steer, p.lf, d.half_tracks);
+        let vc = self.vc_filter.update(&vc_raw);
         let raw_kappa = longitudinal_slips(p.r_eff, &f.omega, &vc, slip_gate);
         let delta = self.radius.offsets();
         let kappa = [0, 1, 2, 3].map(|i| raw_kappa[i] - delta[i]);

@@ -222,6 +222,38 @@ fn residuals_are_finite_and_not_evaluated_at_standstill() {
     );
 }
 
+/// Regression: the wheel-frame speeds were formed from filtered inputs, and in a turn the
+/// product of lagged signals (`v_x cos δ_w`, `ψ̇ b`) left the front slips 5e-4 above the plant's
+/// (several times the driving slip), which raised `unknown` on r1, r2, r9, r10 in tight
+/// low-speed turns. A 0.3 Hz sine of 0.115 rad at 5.4 m/s (a_y up to 1.3 m/s²).
+#[test]
+fn front_slips_follow_the_plant_in_a_tight_low_speed_sine() {
+    let r = run(&drive(
+        "tight-sine",
+        6.0,
+        1,
+        "[initial]\nvx = 5.4\n[driver]\nthrottle = 0.23\n\
+         steer = { sine = { amplitude = 0.115, frequency = 0.32, start = 2.8 } }",
+    ));
+    let t = column(&r, "t");
+    let plant = r.collector.vehicle.as_ref().unwrap();
+    let mut worst = 0.0f64;
+    for w in ["fl", "fr", "rl", "rr"] {
+        let est = column(&r, &format!("kappa_est_{w}"));
+        let truth = plant.column(&format!("kappa_{w}"));
+        for ((t, e), k) in t.iter().zip(est).zip(truth) {
+            if *t > 3.0 {
+                worst = worst.max((e - k).abs());
+            }
+        }
+    }
+    // Straight ahead the estimate sits ~1e-4 above the plant's transient slip (sensor biases,
+    // relaxation); in the turn 2.8e-4 is left (the plant's relaxation and load transfer),
+    // against 5.5e-4 with the slips formed from filtered inputs.
+    assert!(worst < 3.5e-4, "worst |κ_est - κ| = {worst:e}");
+    assert_no_events(&r.diagnosis);
+}
+
 /// The first event answering a fault in `[start, end + 0.5]`; asserts that it names `target`
 /// and returns the delay.
 fn isolated(text: &str, target: &str, start: f64, end: f64) -> f64 {
