@@ -421,24 +421,19 @@ impl LowLevelDiagnoser {
         chosen
     }
 
-    /// A lost signal: PreFailed for the slots in `lost`, the others hold.
+    /// A lost signal: PreFailed for the slots in `lost`, the others hold. The event names no
+    /// residual: none is over its threshold (none is evaluable without the signal).
     fn report_lost(&mut self, lost: u8, t: f64) {
-        let idx = self.motor.index();
+        let ctx = EventContext {
+            t,
+            residuals: 0,
+            candidates: 0,
+            tolerable: self.tolerable,
+        };
         for slot in 0..SLOTS {
             if lost & (1 << slot) == 0 {
                 continue;
             }
-            let residuals = match slot {
-                0 => r13_bit(idx),
-                1 => r14_bit(idx),
-                _ => r13_bit(idx) | r14_bit(idx),
-            };
-            let ctx = EventContext {
-                t,
-                residuals,
-                candidates: 0,
-                tolerable: self.tolerable,
-            };
             if let Some(c) = self.events.report(slot, Report::PreFailed, &ctx) {
                 self.failed ^= 1 << slot;
                 self.out.changes.push(c);

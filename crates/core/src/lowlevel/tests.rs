@@ -480,10 +480,18 @@ fn dropouts_give_no_nan_and_raise_nothing() {
 
 /// Events of 0.5 s at 300 A, 150 rad/s with `lose` blanking channels of the sample at `t`.
 fn lost_signal_events(lose: impl Fn(f64, &mut MotorSample)) -> Vec<(FaultTarget, f64, bool)> {
+    lost_signal_run(lose).0
+}
+
+/// [`lost_signal_events`] and the residual masks of the events that began.
+fn lost_signal_run(
+    lose: impl Fn(f64, &mut MotorSample),
+) -> (Vec<(FaultTarget, f64, bool)>, Vec<u32>) {
     let mut bench = Bench::new(AC6, 11);
     let mut diag =
         LowLevelDiagnoser::new(MotorId::Bench, AC6.model(), LowLevelConfig::default(), H).unwrap();
     let mut events = Vec::new();
+    let mut masks = Vec::new();
     for k in 0..(0.5 / H) as usize {
         let t = k as f64 * H;
         let i = if t < 0.02 { 0.0 } else { 300.0 };
@@ -492,7 +500,8 @@ fn lost_signal_events(lose: impl Fn(f64, &mut MotorSample)) -> Vec<(FaultTarget,
         for c in diag.step(&s).changes.iter() {
             match c {
                 crate::isolation::EventChange::Began(e) => {
-                    events.push((e.fault, e.detected_at, true))
+                    events.push((e.fault, e.detected_at, true));
+                    masks.push(e.residuals);
                 }
                 crate::isolation::EventChange::Ended(e) => {
                     events.push((e.fault, e.cleared_at.unwrap_or(t), false))
@@ -500,7 +509,7 @@ fn lost_signal_events(lose: impl Fn(f64, &mut MotorSample)) -> Vec<(FaultTarget,
             }
         }
     }
-    events
+    (events, masks)
 }
 
 #[test]
@@ -512,7 +521,7 @@ fn a_lost_sensor_signal_raises_an_event_on_that_sensor_and_heals() {
         (FaultTarget::CurrentA(bench), 0),
         (FaultTarget::Position(bench), 2),
     ] {
-        let events = lost_signal_events(|t, s| {
+        let (events, masks) = lost_signal_run(|t, s| {
             if (0.2..0.25).contains(&t) {
                 match lose {
                     0 => s.ia = f64::NAN,
@@ -524,6 +533,8 @@ fn a_lost_sensor_signal_raises_an_event_on_that_sensor_and_heals() {
         assert_eq!(events.len(), 2, "{target}: {events:?}");
         let (f, at, began) = events[0];
         assert!(began && f == target, "{target}: {events:?}");
+        // No residual is over threshold (none is evaluable) when a signal is lost.
+        assert_eq!(masks, [0], "{target}");
         let expected = 0.2 + LOST_SIGNAL_TIME + fail;
         assert!(
             (at - expected).abs() < 3.0 * H,
