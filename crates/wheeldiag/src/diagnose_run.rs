@@ -236,8 +236,10 @@ impl DiagnosisRun {
     /// Diagnoses one motor sample of `motor`.
     pub fn motor_sample(&mut self, motor: MotorId, s: &MotorSample) -> Result<()> {
         let bench = self.diag.is_bench();
-        let out = *self.diag.step_motor(motor, s);
-        if bench {
+        // By reference: the output with its change list is a few hundred bytes, and this runs
+        // 80 000 times per simulated second.
+        let out = self.diag.step_motor(motor, s);
+        if bench && !out.changes.is_empty() {
             let changes: Vec<EventChange<DiagnosedFault>> = out
                 .changes
                 .iter()
@@ -248,6 +250,7 @@ impl DiagnosisRun {
                 .collect();
             self.record(changes.iter());
         }
+        let out = self.diag.low_level(motor).output();
         let i = if bench { 0 } else { motor.index() };
         if let Some(t) = self.low_traces.get_mut(i) {
             let f = |bit: u8| f64::from(u8::from(out.flags & bit != 0));
