@@ -149,13 +149,7 @@ struct Record {
 
 impl Record {
     fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
-        match r {
-            Ok(()) => ControlFlow::Continue(()),
-            Err(e) => {
-                self.error = Some(e);
-                ControlFlow::Break(())
-            }
-        }
+        wheeldiag::collect::keep_error(&mut self.error, r)
     }
 }
 

@@ -193,13 +193,7 @@ impl Collector {
     }
 
     fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
-        match r {
-            Ok(()) => ControlFlow::Continue(()),
-            Err(e) => {
-                self.error = Some(e);
-                ControlFlow::Break(())
-            }
-        }
+        keep_error(&mut self.error, r)
     }
 
     /// The first error a callback met (it then stopped the run), if any.
@@ -348,5 +342,17 @@ impl Observer for Collector {
     ) -> ControlFlow<()> {
         let r = self.motor_row(motor, sample, truth);
         self.keep(r)
+    }
+}
+
+/// An observer callback's result as the run loop's answer: an error is kept in `slot` and
+/// stops the run.
+pub fn keep_error(slot: &mut Option<anyhow::Error>, r: Result<()>) -> ControlFlow<()> {
+    match r {
+        Ok(()) => ControlFlow::Continue(()),
+        Err(e) => {
+            *slot = Some(e);
+            ControlFlow::Break(())
+        }
     }
 }

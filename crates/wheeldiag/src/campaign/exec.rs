@@ -230,13 +230,7 @@ struct Multi {
 
 impl Multi {
     fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
-        match r {
-            Ok(()) => ControlFlow::Continue(()),
-            Err(e) => {
-                self.error = Some(e);
-                ControlFlow::Break(())
-            }
-        }
+        crate::collect::keep_error(&mut self.error, r)
     }
 }
 
