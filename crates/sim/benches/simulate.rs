@@ -26,6 +26,14 @@ fn fig5_ten_seconds(b: Bencher) {
     b.bench(|| run(black_box(&scenario), &setup, &mut Discard).unwrap());
 }
 
+/// Building one drive after one with the same limits was built on this thread (as in a
+/// campaign; the first build computes the torque-limit table, 257 bisections, ~4.7 ms).
+#[divan::bench(sample_count = 10, sample_size = 10)]
+fn drive_new(b: Bencher) {
+    let setup = Setup::of(&parse(FIG5).unwrap()).unwrap();
+    b.bench(|| Drive::new(black_box(&setup.motor), 5e-5).unwrap());
+}
+
 /// One drive step (controller, inverter, motor) at a speed that changes every 4 ticks, as in
 /// the vehicle loop.
 #[divan::bench(sample_count = 20, sample_size = 10_000)]

@@ -124,11 +124,11 @@ impl Recording {
     }
 }
 
-/// Our channels of one row (at most the 15 of the vehicle log), index 0 = `t`.
-type Row = [f64; 16];
+/// Our channels of one row of a log with `N` channels (15 vehicle, 7 motor), index 0 = `t`.
+type Row<const N: usize> = [f64; N];
 
 /// One log mapped onto our channels, checked row by row.
-struct MappedLog {
+struct MappedLog<const N: usize> {
     src: Box<dyn RowSource>,
     /// For each of our channels: (column in the log, scale, offset).
     map: Vec<(usize, f64, f64)>,
@@ -138,15 +138,15 @@ struct MappedLog {
     dt: Option<f64>,
     /// Missing samples still to emit before `pending`.
     gap_left: u64,
-    pending: Option<Row>,
+    pending: Option<Row<N>>,
     /// Flagged samples: rows with a missing (NaN) value, and inserted gap samples.
     pub flagged: u64,
 }
 
-impl MappedLog {
+impl<const N: usize> MappedLog<N> {
     fn open(
         path: &Path,
-        ours: &[&str],
+        ours: &[&str; N],
         channels: &BTreeMap<String, ChannelSource>,
         dt: Option<f64>,
     ) -> Result<Self, LogError> {
@@ -186,14 +186,16 @@ impl MappedLog {
     }
 
     /// The next row in our channel order (index 0 is `t`); `None` at the end.
-    fn next(&mut self) -> Result<Option<Row>> {
+    fn next(&mut self) -> Result<Option<Row<N>>> {
         if self.gap_left > 0 {
             self.gap_left -= 1;
             self.flagged += 1;
             let t = self.last_t + self.dt.unwrap_or(0.0);
             self.last_t = t;
-            let mut out = [f64::NAN; 16];
-            out[0] = t;
+            let mut out = [f64::NAN; N];
+            if let Some(t0) = out.first_mut() {
+                *t0 = t;
+            }
             return Ok(Some(out));
         }
         if let Some(p) = self.pending.take() {
@@ -204,13 +206,13 @@ impl MappedLog {
             return Ok(None);
         }
         self.row += 1;
-        let mut out = [f64::NAN; 16];
+        let mut out = [f64::NAN; N];
         let mut missing = false;
         for (slot, &(i, scale, offset)) in out.iter_mut().zip(&self.map) {
             *slot = self.raw.get(i).map_or(f64::NAN, |v| v * scale + offset);
             missing |= slot.is_nan();
         }
-        let t = out[0];
+        let t = out.first().copied().unwrap_or(f64::NAN);
         if !t.is_finite() {
             bail!(
                 "{}: row {}: time `t` is missing",
@@ -303,8 +305,8 @@ struct LogEnd {
 }
 
 /// From a reader thread to the merge, in log order.
-enum Msg {
-    Rows(Vec<Row>),
+enum Msg<const N: usize> {
+    Rows(Vec<Row<N>>),
     End(LogEnd),
     Failed(anyhow::Error),
 }
@@ -312,7 +314,11 @@ enum Msg {
 /// Reads `log` to its end in batches (its reader thread): batches go out on `tx`, drained ones
 /// come back on `back` to be refilled; the first error ends the log. Returns early if the merge
 /// has stopped listening.
-fn pump(mut log: MappedLog, tx: SyncSender<Msg>, back: Receiver<Vec<Row>>) {
+fn pump<const N: usize>(
+    mut log: MappedLog<N>,
+    tx: SyncSender<Msg<N>>,
+    back: Receiver<Vec<Row<N>>>,
+) {
     loop {
         let mut batch = back
             .try_recv()
@@ -348,17 +354,17 @@ fn pump(mut log: MappedLog, tx: SyncSender<Msg>, back: Receiver<Vec<Row>>) {
 }
 
 /// The merge's end of one log read on its own thread: its rows in order, then its end.
-struct Stream {
-    rx: Receiver<Msg>,
-    back: SyncSender<Vec<Row>>,
-    batch: Vec<Row>,
+struct Stream<const N: usize> {
+    rx: Receiver<Msg<N>>,
+    back: SyncSender<Vec<Row<N>>>,
+    batch: Vec<Row<N>>,
     pos: usize,
     end: Option<LogEnd>,
 }
 
-impl Stream {
+impl<const N: usize> Stream<N> {
     /// Starts reading `log` on a thread of `scope`.
-    fn spawn<'s>(scope: &'s std::thread::Scope<'s, '_>, log: MappedLog) -> Self {
+    fn spawn<'s>(scope: &'s std::thread::Scope<'s, '_>, log: MappedLog<N>) -> Self {
         let (tx, rx) = sync_channel(QUEUE);
         let (back, back_rx) = sync_channel(QUEUE);
         scope.spawn(move || pump(log, tx, back_rx));
@@ -373,7 +379,7 @@ impl Stream {
 
     /// The next row in our channel order; `None` at the end (errors in log order, as
     /// [`MappedLog::next`] gives them).
-    fn next(&mut self) -> Result<Option<Row>> {
+    fn next(&mut self) -> Result<Option<Row<N>>> {
         loop {
             if let Some(r) = self.batch.get(self.pos) {
                 self.pos += 1;
@@ -446,8 +452,8 @@ pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySumma
 /// The merge of [`replay`]: the streams' rows by time into `sink`.
 fn merge(
     rec: &Recording,
-    mut vehicle: Option<Stream>,
-    mut motors: Vec<(MotorId, Stream)>,
+    mut vehicle: Option<Stream<15>>,
+    mut motors: Vec<(MotorId, Stream<7>)>,
     sink: &mut impl SampleSink,
 ) -> Result<ReplaySummary> {
     let delay = rec.meta.voltage_delay_samples as usize;
@@ -459,7 +465,7 @@ fn merge(
         Some(v) => v.next()?,
         None => None,
     };
-    let mut m_heads: Vec<Option<Row>> = Vec::with_capacity(motors.len());
+    let mut m_heads: Vec<Option<Row<7>>> = Vec::with_capacity(motors.len());
     for (_, m) in motors.iter_mut() {
         m_heads.push(m.next()?);
     }
@@ -536,7 +542,9 @@ fn merge(
             m_heads[i] = motors[i].1.next()?;
         }
     }
-    let end = |s: &Stream| s.end;
+    fn end<const N: usize>(s: &Stream<N>) -> Option<LogEnd> {
+        s.end
+    }
     summary.flagged = vehicle.as_ref().and_then(end).map_or(0, |e| e.flagged)
         + motors
             .iter()

@@ -45,7 +45,6 @@ pub mod config;
 pub mod position;
 pub mod residual;
 pub mod threshold;
-mod trig;
 
 pub use config::LowLevelConfig;
 

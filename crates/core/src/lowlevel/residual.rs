@@ -167,7 +167,7 @@ impl ResidualGenerator {
         omega_r: f64,
         v: Dq,
     ) -> ResidualStep {
-        let sc = super::trig::sincos(theta);
+        let sc = crate::math::trig::sincos(theta);
         let mut x = self.x;
         let mut y_meas = None;
         // The model's phase currents `C x̂` (before the output injection).

@@ -5,3 +5,4 @@ pub mod angle;
 pub mod filter;
 pub mod park;
 pub mod tanh;
+pub mod trig;

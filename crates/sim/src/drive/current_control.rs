@@ -91,8 +91,14 @@ impl CurrentController {
         let ud = ffd + self.d.kp * ed + self.d.x;
         let uq = ffq + self.q.kp * eq + self.q.x;
         let vd = ud.clamp(-self.v_max, self.v_max);
-        let vq_max = libm::sqrt((self.v_max * self.v_max - vd * vd).max(0.0));
-        let vq = uq.clamp(-vq_max, vq_max);
+        // q takes what the circle leaves; the root is only needed when it limits.
+        let vq_max2 = (self.v_max * self.v_max - vd * vd).max(0.0);
+        let vq = if uq * uq <= vq_max2 {
+            uq
+        } else {
+            let vq_max = libm::sqrt(vq_max2);
+            uq.clamp(-vq_max, vq_max)
+        };
         // NaN-safe: a comparison with NaN is false, so NaN would count as unsaturated; the
         // drive never passes NaN (it holds the last valid measurement).
         self.d.x = if vd == ud {

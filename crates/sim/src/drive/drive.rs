@@ -27,6 +27,7 @@ use super::reference::ReferenceGenerator;
 use core::f64::consts::TAU;
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::math::park::{Dq, SinCos, ab_to_dq, dq_to_ab, inverse_park, park};
+use wheeldiag_core::math::trig::sincos;
 
 /// What the drive's controller measures at the start of a step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -294,7 +295,7 @@ impl Drive {
     pub fn step(&mut self, meas: &DriveMeasurement, omega_mech: f64) -> DriveOutput {
         let m = self.hold.accept(meas);
         let we_meas = self.np * m.omega_r;
-        let sc_meas = SinCos::of(m.theta);
+        let sc_meas = sincos(m.theta);
         let i_meas = ab_to_dq(m.ia, m.ib, sc_meas);
         let v_cmd = self.current.step(self.i_ref, i_meas, we_meas);
         let half = 0.5 * self.dt;

@@ -29,6 +29,12 @@ const BISECTIONS: usize = 36;
 const GOLDEN_STEPS: usize = 36;
 const INV_GOLDEN: f64 = 0.618_033_988_749_894_8;
 
+std::thread_local! {
+    /// The generator built last on this thread (its table is reused by [`ReferenceGenerator::new`]).
+    static LAST_BUILT: core::cell::RefCell<Option<ReferenceGenerator>> =
+        const { core::cell::RefCell::new(None) };
+}
+
 /// Computes current references from torque references (nominal motor).
 #[derive(Clone, Debug)]
 pub struct ReferenceGenerator {
@@ -71,14 +77,43 @@ impl ReferenceGenerator {
             table: [0.0; TABLE_LEN],
             base_cache: core::cell::Cell::new((f64::NAN, 0.0)),
         };
-        for k in 0..TABLE_LEN {
-            let w = g.grid_speed(k);
-            let t = g.torque_limit_at(w);
-            if let Some(slot) = g.table.get_mut(k) {
-                *slot = t;
+        // The table costs ~5 ms (257 bisections on the torque); a campaign builds four equal
+        // drives per run, so the last table built on this thread is reused when the limits
+        // it was computed from are the same.
+        let cached = LAST_BUILT.with(|last| {
+            last.try_borrow()
+                .ok()
+                .and_then(|l| l.as_ref().filter(|c| c.same_limits(&g)).map(|c| c.table))
+        });
+        match cached {
+            Some(table) => g.table = table,
+            None => {
+                for k in 0..TABLE_LEN {
+                    let w = g.grid_speed(k);
+                    let t = g.torque_limit_at(w);
+                    if let Some(slot) = g.table.get_mut(k) {
+                        *slot = t;
+                    }
+                }
+                LAST_BUILT.with(|last| {
+                    if let Ok(mut l) = last.try_borrow_mut() {
+                        *l = Some(g.clone());
+                    }
+                });
             }
         }
         g
+    }
+
+    /// Whether `other` was built from the same limits, so that its torque table is this one's.
+    fn same_limits(&self, other: &Self) -> bool {
+        self.m == other.m
+            && self.strategy == other.strategy
+            && self.i_max.to_bits() == other.i_max.to_bits()
+            && self.t_max.to_bits() == other.t_max.to_bits()
+            && self.p_max.to_bits() == other.p_max.to_bits()
+            && self.v_lim.to_bits() == other.v_lim.to_bits()
+            && self.omega_e_max.to_bits() == other.omega_e_max.to_bits()
     }
 
     fn grid_speed(&self, k: usize) -> f64 {
@@ -343,6 +378,21 @@ mod tests {
         let p: MotorParams = load(PresetKind::Motor, name).unwrap();
         let g = ReferenceGenerator::new(&p);
         (p, g)
+    }
+
+    #[test]
+    fn reused_table_equals_a_fresh_one_and_changes_with_the_limits() {
+        let (p, g) = generator("ac6-100kw-ipmsm");
+        let again = ReferenceGenerator::new(&p);
+        assert_eq!(g.table, again.table);
+        let mut weaker = p.clone();
+        weaker.v_dc *= 0.5;
+        let w = ReferenceGenerator::new(&weaker);
+        // Half the DC link: less torque at top speed, the same at standstill.
+        assert!(w.max_torque(p.max_speed) < 0.8 * g.max_torque(p.max_speed));
+        assert_eq!(w.max_torque(0.0), g.max_torque(0.0));
+        let back = ReferenceGenerator::new(&p);
+        assert_eq!(back.table, g.table);
     }
 
     #[test]

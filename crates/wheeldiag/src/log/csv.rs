@@ -1,9 +1,9 @@
 //! CSV logs: a header row of channel names, one row per sample, empty field (or `NaN`) for a
-//! missing sample. Numbers are written in Rust's shortest round-trip form, so reading them back
-//! gives the very `f64` the simulation produced.
+//! missing sample. Numbers are written in their shortest round-trip form (`zmij`, the Ryū
+//! family: `1.0`, `-0.25`, `1e-7`), so reading them back gives the very `f64` the simulation
+//! produced.
 
 use super::{LogError, RowSink, RowSource};
-use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::{Path, PathBuf};
@@ -151,8 +151,7 @@ impl RowSink for CsvSink {
                 self.line.push(',');
             }
             if v.is_finite() {
-                // Writing into a String cannot fail.
-                let _ = write!(self.line, "{v}");
+                self.line.push_str(zmij::Buffer::new().format_finite(*v));
             }
         }
         self.line.push('\n');

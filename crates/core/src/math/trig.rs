@@ -1,4 +1,4 @@
-//! sin and cos of the measured electrical angle for the Park transforms of one step.
+//! Fast sin and cos for the Park transforms of one motor step (diagnoser and drive plant alike).
 //!
 //! The angle is reduced to `|r| ≤ π/4` by quarter turns, `r = θ − k π/2` with π/2 split in
 //! two parts (Cody & Waite, *Software Manual for the Elementary Functions*, 1980; the first
@@ -12,8 +12,9 @@
 //! `k_cos.c`): `|sin r / r − S(r)| < 2⁻⁵⁸` and `|cos r − C(r)| < 2⁻⁵⁸` on `|r| ≤ π/4`,
 //! evaluated in Estrin form (short dependency chains); with rounding the result is within a
 //! few units in the last place of libm's. The quadrant is applied as a rotation by a multiple
-//! of π/2 (products by 0 and ±1, exact; no branch). This avoids libm's general argument reduction and its branches (the measured
-//! angle lies in [0, 2π)); beyond ±10⁶ rad, and for NaN, libm is used.
+//! of π/2 (products by 0 and ±1, exact; no branch). This avoids libm's general argument
+//! reduction and its branches (a measured angle lies in [0, 2π)); beyond ±10⁶ rad, and for
+//! NaN, libm is used.
 
 use crate::math::park::SinCos;
 
