@@ -46,7 +46,7 @@ use crate::highlevel::{
 };
 use crate::id::{FaultTarget, MotorId, Wheel};
 use crate::isolation::debounce::{Event, EventChange, EventChanges};
-use crate::lowlevel::{LowLevelConfig, LowLevelDiagnoser, LowLevelOutput};
+use crate::lowlevel::{LowLevelConfig, LowLevelDiagnoser, LowLevelOutput, SLOTS};
 use crate::motor::MotorModel;
 use crate::sample::{MotorSample, VehicleSample};
 
@@ -251,11 +251,32 @@ impl Diagnoser {
         // The changes are copied (to release the borrow) only in the rare step that has some.
         if !bench && !out.changes.is_empty() {
             let changes = out.changes;
-            for ch in changes.iter() {
-                self.on_low_change(w, ch, h_w, s.t);
-            }
+            self.integrate_low_level(motor, s.t, &changes);
         }
         self.low_level(motor).output()
+    }
+
+    /// The split form of [`Self::step_motor`], for a caller that runs `motor`'s low level
+    /// elsewhere (a clone of [`Self::low_level`], stepped on a thread of its own): integrates
+    /// the event changes of that low level's step at sample time `t` (s). Called for every
+    /// step with changes, in the order `step_motor` would have been called (steps without
+    /// changes need no call), it makes the same decisions; this diagnoser's own low level
+    /// of `motor` is then not stepped (its [`Self::low_level`] output stays as it was).
+    /// The events' `tolerable` is decided here (Table 6), whatever the caller's low level set.
+    pub fn integrate_low_level(
+        &mut self,
+        motor: MotorId,
+        t: f64,
+        changes: &EventChanges<FaultTarget, SLOTS>,
+    ) {
+        if self.high.is_none() {
+            return;
+        }
+        let w = motor.index().min(3);
+        let h_w = self.h_event.get(w).is_some_and(Option::is_some);
+        for ch in changes.iter() {
+            self.on_low_change(w, ch, h_w, t);
+        }
     }
 
     fn on_low_change(&mut self, w: usize, ch: &EventChange<FaultTarget>, h_w: bool, t: f64) {

@@ -290,31 +290,8 @@ impl Collector {
     }
 
     fn motor_row(&mut self, motor: MotorId, s: &MotorSample, tr: &MotorTrace) -> Result<()> {
-        let i = match motor {
-            MotorId::Wheel(w) => w.index(),
-            MotorId::Bench => 0,
-        };
-        let d = &tr.drive;
-        let row: [f64; 18] = [
-            s.t,
-            tr.ia,
-            tr.ib,
-            tr.theta_e,
-            tr.omega_mech,
-            d.id,
-            d.iq,
-            d.id_ref,
-            d.iq_ref,
-            d.te,
-            d.shaft_torque,
-            d.vd,
-            d.vq, //
-            s.ia,
-            s.ib,
-            s.theta,
-            s.omega_r,
-            -tr.ia - tr.ib,
-        ];
+        let i = motor_slot(motor);
+        let row = motor_trace_row(s, tr);
         if let Some(m) = self.motors.get_mut(i) {
             m.push(&row)?;
         }
@@ -326,6 +303,39 @@ impl Collector {
         }
         Ok(())
     }
+}
+
+/// The slot of `motor` in [`Collector::motors`] (and in the diagnosis' low-level traces).
+pub fn motor_slot(motor: MotorId) -> usize {
+    match motor {
+        MotorId::Wheel(w) => w.index(),
+        MotorId::Bench => 0,
+    }
+}
+
+/// One row of a motor trace ([`MOTOR_TRACE`]) from a sample and the drive's truth.
+pub fn motor_trace_row(s: &MotorSample, tr: &MotorTrace) -> [f64; 18] {
+    let d = &tr.drive;
+    [
+        s.t,
+        tr.ia,
+        tr.ib,
+        tr.theta_e,
+        tr.omega_mech,
+        d.id,
+        d.iq,
+        d.id_ref,
+        d.iq_ref,
+        d.te,
+        d.shaft_torque,
+        d.vd,
+        d.vq, //
+        s.ia,
+        s.ib,
+        s.theta,
+        s.omega_r,
+        -tr.ia - tr.ib,
+    ]
 }
 
 impl Observer for Collector {

@@ -2,16 +2,21 @@
 //! through the same diagnosis session, trace writers and plots as `simulate`, so a recording of
 //! a simulated run gives the live run's `diagnosis.json` events.
 
-use crate::collect::Collector;
-use crate::diagnose_run::{DiagnosisRun, TraceSpec, configure, motor_model};
+use crate::collect::{Collector, motor_slot, motor_trace_row};
+use crate::diagnose_run::{DiagnosisRun, LowLevelLane, TraceSpec, configure, motor_model};
 use crate::diagnosis::DiagnosisFile;
 use crate::output::OutputDir;
-use crate::replay::{Recording, ReplaySummary, SampleSink, parse_map, replay, rows_hint};
+use crate::replay::{
+    MotorLane, Recording, ReplaySummary, SampleSink, parse_map, replay, rows_hint,
+};
+use crate::table::Table;
 use anyhow::{Result, anyhow};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
-use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_core::isolation::debounce::EventChanges;
+use wheeldiag_core::lowlevel::SLOTS;
+use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
 use wheeldiag_sim::drive::{DriveOutput, MotorParams};
 use wheeldiag_sim::preset::PresetKind;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
@@ -105,29 +110,92 @@ fn no_truth() -> (VehicleTrace, MotorTrace) {
     (v, m)
 }
 
+/// The main thread's side of a replay: vehicle samples through the collector (high level,
+/// Table 6, vehicle plots), the motors' event changes into the integrated decision.
 struct Feed<'a> {
     collector: &'a mut Collector,
-    truth: (VehicleTrace, MotorTrace),
+    truth: VehicleTrace,
 }
 
-impl SampleSink for Feed<'_> {
+impl SampleSink<EventChanges<FaultTarget, SLOTS>> for Feed<'_> {
     fn vehicle(&mut self, s: &VehicleSample) -> Result<()> {
-        let mut v = self.truth.0;
-        v.state.vx = f64::NAN;
-        let _ = Observer::vehicle(self.collector, s, &v);
+        let _ = Observer::vehicle(self.collector, s, &self.truth);
         self.collector.take_error()
     }
 
-    fn motor(&mut self, motor: MotorId, s: &MotorSample) -> Result<()> {
-        let mut m = self.truth.1;
-        m.drive.vd = s.vd;
-        m.drive.vq = s.vq;
-        let _ = Observer::motor(self.collector, motor, s, &m);
-        self.collector.take_error()
+    fn motor(
+        &mut self,
+        motor: MotorId,
+        t: f64,
+        changes: EventChanges<FaultTarget, SLOTS>,
+    ) -> Result<()> {
+        if let Some(d) = &mut self.collector.diagnosis {
+            d.integrate_motor(motor, t, &changes);
+        }
+        Ok(())
     }
 }
 
-/// The scenario-shaped description of a recording that the trace writers and plots need.
+/// A motor's side of a replay, on its log's thread: the plot copy of its samples (what
+/// `Collector` keeps of a live run's motor) and its low level with its trace.
+struct Lane {
+    motor: MotorId,
+    plot: Table,
+    low: Option<LowLevelLane>,
+    truth: MotorTrace,
+}
+
+impl MotorLane for Lane {
+    type Item = EventChanges<FaultTarget, SLOTS>;
+
+    fn sample(&mut self, s: &MotorSample) -> Result<Option<Self::Item>> {
+        let mut tr = self.truth;
+        tr.drive.vd = s.vd;
+        tr.drive.vq = s.vq;
+        self.plot.push(&motor_trace_row(s, &tr))?;
+        match &mut self.low {
+            Some(l) => l.sample(s),
+            None => Ok(None),
+        }
+    }
+}
+
+/// Moves each recorded motor's plot table and low level out of `collector` into a lane.
+fn split_lanes(collector: &mut Collector, rec: &Recording, truth: MotorTrace) -> Vec<Lane> {
+    rec.motors
+        .iter()
+        .map(|(motor, _)| {
+            let plot = collector
+                .motors
+                .get_mut(motor_slot(*motor))
+                .map(|t| std::mem::replace(t, Table::empty()))
+                .unwrap_or_else(Table::empty);
+            let low = collector
+                .diagnosis
+                .as_mut()
+                .map(|d| d.split_low_level(*motor));
+            Lane {
+                motor: *motor,
+                plot,
+                low,
+                truth,
+            }
+        })
+        .collect()
+}
+
+/// Puts the lanes' tables back into `collector` for the plots.
+fn rejoin_lanes(collector: &mut Collector, lanes: Vec<Lane>) {
+    for lane in lanes {
+        if let Some(slot) = collector.motors.get_mut(motor_slot(lane.motor)) {
+            *slot = lane.plot;
+        }
+        if let (Some(d), Some(low)) = (&mut collector.diagnosis, lane.low) {
+            d.rejoin(low);
+        }
+    }
+}
+
 fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scenario {
     let m = &rec.meta;
     Scenario {
@@ -196,13 +264,16 @@ pub fn execute(cfg: &DiagnoseConfig) -> Result<DiagnoseReport> {
     };
     let mut collector = Collector::new(&scenario, Some(&dir), None, Some(&make), false)?;
     let started = Instant::now();
-    let summary = {
+    let (vehicle_truth, motor_truth) = no_truth();
+    let lanes = split_lanes(&mut collector, rec, motor_truth);
+    let (summary, lanes) = {
         let mut feed = Feed {
             collector: &mut collector,
-            truth: no_truth(),
+            truth: vehicle_truth,
         };
-        replay(rec, &mut feed)?
+        replay(rec, lanes, &mut feed)?
     };
+    rejoin_lanes(&mut collector, lanes);
     collector.finish()?;
     let seconds = started.elapsed().as_secs_f64();
     scenario.duration = summary.duration;

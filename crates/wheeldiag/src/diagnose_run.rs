@@ -3,6 +3,7 @@
 //! trace, its events collected for `diagnosis.json`. Live runs and replays use this same type,
 //! so they diagnose alike.
 
+use crate::collect::motor_slot;
 use crate::diagnosis::Event;
 use crate::table::Table;
 use anyhow::{Result, anyhow};
@@ -10,8 +11,9 @@ use std::path::Path;
 use wheeldiag_core::integrated::{
     DiagnosedEvent, DiagnosedFault, Diagnoser, DiagnoserConfig, residual_names,
 };
-use wheeldiag_core::isolation::debounce::EventChange;
+use wheeldiag_core::isolation::debounce::{EventChange, EventChanges};
 use wheeldiag_core::isolation::matching::Isolation;
+use wheeldiag_core::lowlevel::{LowLevelDiagnoser, LowLevelOutput, SLOTS};
 use wheeldiag_core::motor::MotorModel;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
@@ -142,6 +144,41 @@ pub struct TraceSpec<'a> {
     pub traces: bool,
 }
 
+/// One row of a low-level trace ([`LOWLEVEL_TRACE`]).
+pub fn low_trace_row(out: &LowLevelOutput) -> [f64; 9] {
+    let f = |bit: u8| f64::from(u8::from(out.flags & bit != 0));
+    [
+        out.t,
+        out.r[0],
+        out.r[1],
+        out.level[0],
+        out.level[1],
+        out.threshold[0],
+        out.threshold[1],
+        f(wheeldiag_core::lowlevel::L1),
+        f(wheeldiag_core::lowlevel::L2),
+    ]
+}
+
+/// A motor's low level and its trace, split off a [`DiagnosisRun`]
+/// ([`DiagnosisRun::split_low_level`]).
+pub struct LowLevelLane {
+    motor: MotorId,
+    low: LowLevelDiagnoser,
+    trace: Option<Table>,
+}
+
+impl LowLevelLane {
+    /// Diagnoses one sample of the motor; returns the step's event changes, if any.
+    pub fn sample(&mut self, s: &MotorSample) -> Result<Option<EventChanges<FaultTarget, SLOTS>>> {
+        let out = self.low.step(s);
+        if let Some(t) = &mut self.trace {
+            t.push(&low_trace_row(out))?;
+        }
+        Ok((!out.changes.is_empty()).then_some(out.changes))
+    }
+}
+
 /// A running diagnosis.
 pub struct DiagnosisRun {
     diag: Diagnoser,
@@ -240,33 +277,64 @@ impl DiagnosisRun {
         // 80 000 times per simulated second.
         let out = self.diag.step_motor(motor, s);
         if bench && !out.changes.is_empty() {
-            let changes: Vec<EventChange<DiagnosedFault>> = out
-                .changes
-                .iter()
-                .map(|c| match c {
-                    EventChange::Began(e) => EventChange::Began(lift(e)),
-                    EventChange::Ended(e) => EventChange::Ended(lift(e)),
-                })
-                .collect();
-            self.record(changes.iter());
+            let changes = out.changes;
+            self.record_bench(&changes);
         }
         let out = self.diag.low_level(motor).output();
-        let i = if bench { 0 } else { motor.index() };
-        if let Some(t) = self.low_traces.get_mut(i) {
-            let f = |bit: u8| f64::from(u8::from(out.flags & bit != 0));
-            t.push(&[
-                out.t,
-                out.r[0],
-                out.r[1],
-                out.level[0],
-                out.level[1],
-                out.threshold[0],
-                out.threshold[1],
-                f(wheeldiag_core::lowlevel::L1),
-                f(wheeldiag_core::lowlevel::L2),
-            ])?;
+        if let Some(t) = self.low_traces.get_mut(motor_slot(motor)) {
+            t.push(&low_trace_row(out))?;
         }
         Ok(())
+    }
+
+    fn record_bench(&mut self, changes: &EventChanges<FaultTarget, SLOTS>) {
+        let lifted: Vec<EventChange<DiagnosedFault>> = changes
+            .iter()
+            .map(|c| match c {
+                EventChange::Began(e) => EventChange::Began(lift(e)),
+                EventChange::Ended(e) => EventChange::Ended(lift(e)),
+            })
+            .collect();
+        self.record(lifted.iter());
+    }
+
+    /// Splits off `motor`'s low level with its trace, to be run elsewhere (a replay runs each
+    /// motor on its log's thread): feed it every sample of `motor` instead of
+    /// [`Self::motor_sample`], hand its changes to [`Self::integrate_motor`] in sample order,
+    /// and give it back with [`Self::rejoin`] before the traces are read.
+    pub fn split_low_level(&mut self, motor: MotorId) -> LowLevelLane {
+        let trace = self
+            .low_traces
+            .get_mut(motor_slot(motor))
+            .map(|t| std::mem::replace(t, Table::empty()));
+        LowLevelLane {
+            motor,
+            low: self.diag.low_level(motor).clone(),
+            trace,
+        }
+    }
+
+    /// The event changes of a split-off low level's step at time `t` (s), in sample order.
+    pub fn integrate_motor(
+        &mut self,
+        motor: MotorId,
+        t: f64,
+        changes: &EventChanges<FaultTarget, SLOTS>,
+    ) {
+        if self.diag.is_bench() {
+            self.record_bench(changes);
+        } else {
+            self.diag.integrate_low_level(motor, t, changes);
+        }
+    }
+
+    /// Takes back a split-off low level's trace.
+    pub fn rejoin(&mut self, lane: LowLevelLane) {
+        if let (Some(trace), Some(slot)) =
+            (lane.trace, self.low_traces.get_mut(motor_slot(lane.motor)))
+        {
+            *slot = trace;
+        }
     }
 
     /// Diagnoses one vehicle sample.

@@ -4,11 +4,15 @@
 //! `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser as missing
 //! (`NaN`) samples at the log's nominal rate, never interpolated; time that does not increase is
 //! an error naming the file and row.
+//!
+//! Threads: each log is read on its own thread, and each motor log's samples go through that
+//! motor's [`MotorLane`] there (the low level, its trace); the merge on the caller's thread
+//! sees the vehicle rows and only what the lanes return, in the same time order.
 
 use crate::log::{self, Format, LogError, RowSource};
 use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
 use anyhow::{Context, Result, anyhow, bail};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
@@ -256,12 +260,23 @@ impl<const N: usize> MappedLog<N> {
     }
 }
 
-/// Receives the merged samples of a replay.
-pub trait SampleSink {
+/// Work done on a motor log's own reader thread, sample by sample in time order (the low
+/// level of that motor, its traces), so that the motors' share of a replay runs in parallel.
+/// What it returns for a sample goes through the merge to the [`SampleSink`].
+pub trait MotorLane: Send {
+    /// What the sink must see of a sample.
+    type Item: Send;
+    /// Processes one sample (missing channels are `NaN`); `Some` if the sink must see it.
+    fn sample(&mut self, s: &MotorSample) -> Result<Option<Self::Item>>;
+}
+
+/// Receives the merged stream of a replay in live order: at one instant the vehicle sample
+/// first, then the motors' items in wheel order.
+pub trait SampleSink<I> {
     /// A vehicle sample.
     fn vehicle(&mut self, s: &VehicleSample) -> Result<()>;
-    /// A motor sample.
-    fn motor(&mut self, motor: MotorId, s: &MotorSample) -> Result<()>;
+    /// What `motor`'s lane returned for its sample at time `t` (s).
+    fn motor(&mut self, motor: MotorId, t: f64, item: I) -> Result<()>;
 }
 
 /// What a replay read.
@@ -290,114 +305,212 @@ pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
     Ok((v, m))
 }
 
-/// Rows per batch handed from a log's reader thread to the merge.
+/// Rows per batch handed from a log's reader thread to the merge (and rows a motor lane
+/// reads before it hands over what it has, however little).
 const BATCH_ROWS: usize = 2048;
 /// Batches queued per log: with the one being filled, the one being merged and the recycled
-/// ones, a log holds at most about `2 * QUEUE + 2` batches (0.25 MiB each) whatever its length.
+/// ones, a log holds at most about `2 * QUEUE + 2` batches whatever its length.
 const QUEUE: usize = 2;
 
 /// What a log's reader thread knows at the end of the log.
 #[derive(Clone, Copy)]
 struct LogEnd {
+    samples: u64,
     flagged: u64,
     last_t: f64,
     dt: Option<f64>,
 }
 
 /// From a reader thread to the merge, in log order.
-enum Msg<const N: usize> {
-    Rows(Vec<Row<N>>),
+enum Msg<T> {
+    Rows(Vec<T>),
     End(LogEnd),
     Failed(anyhow::Error),
 }
 
-/// Reads `log` to its end in batches (its reader thread): batches go out on `tx`, drained ones
-/// come back on `back` to be refilled; the first error ends the log. Returns early if the merge
-/// has stopped listening.
-fn pump<const N: usize>(
-    mut log: MappedLog<N>,
-    tx: SyncSender<Msg<N>>,
-    back: Receiver<Vec<Row<N>>>,
-) {
+/// What a reader thread runs: a log, read row by row, and what is made of each row.
+trait Producer: Send {
+    /// What goes to the merge.
+    type Item: Send;
+    /// Reads one row and pushes what it gives onto `out`; `false` at the end of the log.
+    fn step(&mut self, out: &mut Vec<Self::Item>) -> Result<bool>;
+    /// The log's end state.
+    fn end(&self) -> LogEnd;
+}
+
+fn log_end<const N: usize>(log: &MappedLog<N>, samples: u64) -> LogEnd {
+    LogEnd {
+        samples,
+        flagged: log.flagged,
+        last_t: log.last_t,
+        dt: log.dt,
+    }
+}
+
+/// The vehicle log: every row goes to the merge.
+struct VehicleRows {
+    log: MappedLog<15>,
+    samples: u64,
+}
+
+impl Producer for VehicleRows {
+    type Item = Row<15>;
+
+    fn step(&mut self, out: &mut Vec<Row<15>>) -> Result<bool> {
+        match self.log.next()? {
+            Some(r) => {
+                out.push(r);
+                self.samples += 1;
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+
+    fn end(&self) -> LogEnd {
+        log_end(&self.log, self.samples)
+    }
+}
+
+/// A motor log: each row as a [`MotorSample`] (with the recording's voltage delay and Park
+/// convention applied) through the motor's lane.
+struct MotorRows<L> {
+    log: MappedLog<7>,
+    lane: L,
+    delay: usize,
+    voltages: VecDeque<(f64, f64)>,
+    park_shift: f64,
+    samples: u64,
+}
+
+impl<L: MotorLane> Producer for MotorRows<L> {
+    type Item = (f64, L::Item);
+
+    fn step(&mut self, out: &mut Vec<(f64, L::Item)>) -> Result<bool> {
+        let Some(r) = self.log.next()? else {
+            return Ok(false);
+        };
+        self.samples += 1;
+        // Voltage delay: a drive that applies (vd, vq) `delay` samples after its row means the
+        // voltage acting from row k's time is the one logged `delay` rows earlier.
+        let (vd, vq) = if self.delay == 0 {
+            (r[5], r[6])
+        } else {
+            let q = &mut self.voltages;
+            q.push_back((r[5], r[6]));
+            if q.len() > self.delay {
+                q.pop_front().unwrap_or((f64::NAN, f64::NAN))
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        };
+        let s = MotorSample {
+            t: r[0],
+            ia: r[1],
+            ib: r[2],
+            theta: if self.park_shift == 0.0 {
+                r[3]
+            } else {
+                wrap_2pi(r[3] + self.park_shift)
+            },
+            omega_r: r[4],
+            vd,
+            vq,
+        };
+        if let Some(item) = self.lane.sample(&s)? {
+            out.push((s.t, item));
+        }
+        Ok(true)
+    }
+
+    fn end(&self) -> LogEnd {
+        log_end(&self.log, self.samples)
+    }
+}
+
+/// Runs `p` to the end of its log (its reader thread): batches go out on `tx`, drained ones
+/// come back on `back` to be refilled; the first error ends the log. Stops early if the merge
+/// has stopped listening. Returns the producer (a motor lane's results live in it).
+fn pump<P: Producer>(mut p: P, tx: SyncSender<Msg<P::Item>>, back: Receiver<Vec<P::Item>>) -> P {
     loop {
         let mut batch = back
             .try_recv()
             .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS));
         batch.clear();
         let mut failed = None;
-        while batch.len() < BATCH_ROWS {
-            match log.next() {
-                Ok(Some(r)) => batch.push(r),
-                Ok(None) => break,
+        let mut rows = 0;
+        let mut more = true;
+        while rows < BATCH_ROWS && batch.len() < BATCH_ROWS {
+            match p.step(&mut batch) {
+                Ok(true) => rows += 1,
+                Ok(false) => {
+                    more = false;
+                    break;
+                }
                 Err(e) => {
                     failed = Some(e);
                     break;
                 }
             }
         }
-        let full = batch.len() == BATCH_ROWS;
         if !batch.is_empty() && tx.send(Msg::Rows(batch)).is_err() {
-            return;
+            return p;
         }
         let last = match failed {
             Some(e) => Msg::Failed(e),
-            None if full => continue,
-            None => Msg::End(LogEnd {
-                flagged: log.flagged,
-                last_t: log.last_t,
-                dt: log.dt,
-            }),
+            None if more => continue,
+            None => Msg::End(p.end()),
         };
         let _ = tx.send(last);
-        return;
+        return p;
     }
 }
 
-/// The merge's end of one log read on its own thread: its rows in order, then its end.
-struct Stream<const N: usize> {
-    rx: Receiver<Msg<N>>,
-    back: SyncSender<Vec<Row<N>>>,
-    batch: Vec<Row<N>>,
-    pos: usize,
+/// The merge's end of one log read on its own thread: its items in order, then its end.
+struct Stream<T> {
+    rx: Receiver<Msg<T>>,
+    back: SyncSender<Vec<T>>,
+    batch: VecDeque<T>,
     end: Option<LogEnd>,
 }
 
-impl<const N: usize> Stream<N> {
-    /// Starts reading `log` on a thread of `scope`.
-    fn spawn<'s>(scope: &'s std::thread::Scope<'s, '_>, log: MappedLog<N>) -> Self {
+impl<T: Send> Stream<T> {
+    /// Starts `p` on a thread of `scope`; the thread's result is the producer.
+    fn spawn<'s, P: Producer<Item = T> + 's>(
+        scope: &'s std::thread::Scope<'s, '_>,
+        p: P,
+    ) -> (Self, std::thread::ScopedJoinHandle<'s, P>)
+    where
+        T: 's,
+    {
         let (tx, rx) = sync_channel(QUEUE);
         let (back, back_rx) = sync_channel(QUEUE);
-        scope.spawn(move || pump(log, tx, back_rx));
-        Stream {
+        let handle = scope.spawn(move || pump(p, tx, back_rx));
+        let stream = Stream {
             rx,
             back,
-            batch: Vec::new(),
-            pos: 0,
+            batch: VecDeque::new(),
             end: None,
-        }
+        };
+        (stream, handle)
     }
 
-    /// The next row in our channel order; `None` at the end (errors in log order, as
-    /// [`MappedLog::next`] gives them).
-    fn next(&mut self) -> Result<Option<Row<N>>> {
+    /// The next item; `None` at the end (errors in log order, as the producer met them).
+    fn next(&mut self) -> Result<Option<T>> {
         loop {
-            if let Some(r) = self.batch.get(self.pos) {
-                self.pos += 1;
-                return Ok(Some(*r));
+            if let Some(r) = self.batch.pop_front() {
+                return Ok(Some(r));
             }
             if self.end.is_some() {
                 return Ok(None);
             }
-            let drained = std::mem::take(&mut self.batch);
+            let drained = Vec::from(std::mem::take(&mut self.batch));
             if drained.capacity() > 0 {
                 // A full return queue just drops the batch.
                 let _ = self.back.try_send(drained);
             }
             match self.rx.recv() {
-                Ok(Msg::Rows(b)) => {
-                    self.batch = b;
-                    self.pos = 0;
-                }
+                Ok(Msg::Rows(b)) => self.batch = VecDeque::from(b),
                 Ok(Msg::End(e)) => self.end = Some(e),
                 Ok(Msg::Failed(e)) => return Err(e),
                 Err(_) => bail!("a log's reader thread stopped without an end"),
@@ -406,80 +519,109 @@ impl<const N: usize> Stream<N> {
     }
 }
 
-/// Streams the recording into `sink` in live order. Each log is decoded on its own thread
-/// (they are independent streams until the merge by time), in batches through bounded queues,
-/// so memory stays flat; the merge, and so everything `sink` sees, is the same as reading the
-/// logs one row at a time.
-pub fn replay(rec: &Recording, sink: &mut impl SampleSink) -> Result<ReplaySummary> {
+/// Streams the recording into `sink` in live order, each motor log's samples first through
+/// its lane (`lanes`, one per [`Recording::motors`], in that order), on that log's own thread.
+/// Each log is decoded on its own thread (they are independent until the merge by time), in
+/// batches through bounded queues, so memory stays flat; what `sink` sees is the same as
+/// reading the logs one row at a time. Returns the lanes with what they gathered.
+pub fn replay<L: MotorLane>(
+    rec: &Recording,
+    lanes: Vec<L>,
+    sink: &mut impl SampleSink<L::Item>,
+) -> Result<(ReplaySummary, Vec<L>)> {
+    if lanes.len() != rec.motors.len() {
+        bail!(
+            "{} motor lanes for {} motor logs",
+            lanes.len(),
+            rec.motors.len()
+        );
+    }
     let channels = &rec.meta.channels;
     let rates = rec.meta.rates;
     let vehicle = match &rec.vehicle {
-        Some(p) => Some(MappedLog::open(
-            p,
-            &VEHICLE_COLUMNS,
-            channels,
-            rates.map(|r| 1.0 / r.vehicle),
-        )?),
+        Some(p) => Some(VehicleRows {
+            log: MappedLog::open(
+                p,
+                &VEHICLE_COLUMNS,
+                channels,
+                rates.map(|r| 1.0 / r.vehicle),
+            )?,
+            samples: 0,
+        }),
         None => None,
     };
-    let motors = rec
-        .motors
-        .iter()
-        .map(|(id, p)| {
-            Ok((
-                *id,
-                MappedLog::open(
-                    p,
-                    &MOTOR_COLUMNS,
-                    channels,
-                    rates.map(|r| 1.0 / r.motor_control),
-                )?,
-            ))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    // The streams (the receiving ends) are dropped when `merge` returns, before the scope
-    // joins the reader threads: a reader blocked on a full queue then stops.
-    std::thread::scope(|scope| {
-        let vehicle = vehicle.map(|v| Stream::spawn(scope, v));
-        let motors = motors
-            .into_iter()
-            .map(|(id, m)| (id, Stream::spawn(scope, m)))
-            .collect();
-        merge(rec, vehicle, motors, sink)
-    })
-}
-
-/// The merge of [`replay`]: the streams' rows by time into `sink`.
-fn merge(
-    rec: &Recording,
-    mut vehicle: Option<Stream<15>>,
-    mut motors: Vec<(MotorId, Stream<7>)>,
-    sink: &mut impl SampleSink,
-) -> Result<ReplaySummary> {
-    let delay = rec.meta.voltage_delay_samples as usize;
     let park_shift = match rec.meta.park {
         ParkConvention::QOnA => 0.0,
         ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
     };
+    let motors = rec
+        .motors
+        .iter()
+        .zip(lanes)
+        .map(|((id, p), lane)| {
+            Ok((
+                *id,
+                MotorRows {
+                    log: MappedLog::open(
+                        p,
+                        &MOTOR_COLUMNS,
+                        channels,
+                        rates.map(|r| 1.0 / r.motor_control),
+                    )?,
+                    lane,
+                    delay: rec.meta.voltage_delay_samples as usize,
+                    voltages: Default::default(),
+                    park_shift,
+                    samples: 0,
+                },
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    std::thread::scope(|scope| {
+        let vehicle = vehicle.map(|v| Stream::spawn(scope, v).0);
+        let (streams, handles): (Vec<_>, Vec<_>) = motors
+            .into_iter()
+            .map(|(id, m)| {
+                let (s, h) = Stream::spawn(scope, m);
+                ((id, s), h)
+            })
+            .unzip();
+        // `merge` owns the streams (the receiving ends) and drops them when it returns, so a
+        // reader blocked on a full queue after an error stops before it is joined.
+        let summary = merge(rec, vehicle, streams, sink);
+        let lanes = handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .map(|m| m.lane)
+                    .map_err(|_| anyhow!("a motor log's reader thread panicked"))
+            })
+            .collect::<Result<Vec<_>>>();
+        Ok((summary?, lanes?))
+    })
+}
+
+/// The merge of [`replay`]: the streams' items by time into `sink`.
+fn merge<I: Send>(
+    rec: &Recording,
+    mut vehicle: Option<Stream<Row<15>>>,
+    mut motors: Vec<(MotorId, Stream<(f64, I)>)>,
+    sink: &mut impl SampleSink<I>,
+) -> Result<ReplaySummary> {
     let mut v_head = match vehicle.as_mut() {
         Some(v) => v.next()?,
         None => None,
     };
-    let mut m_heads: Vec<Option<Row<7>>> = Vec::with_capacity(motors.len());
+    let mut m_heads: Vec<Option<(f64, I)>> = Vec::with_capacity(motors.len());
     for (_, m) in motors.iter_mut() {
         m_heads.push(m.next()?);
     }
-    // Voltage delay: a drive that applies (vd, vq) `delay` samples after its row means the
-    // voltage acting from row k's time is the one logged `delay` rows earlier.
-    let mut voltages: Vec<std::collections::VecDeque<(f64, f64)>> =
-        motors.iter().map(|_| Default::default()).collect();
     let mut summary = ReplaySummary::default();
-    let mut last_t = 0.0f64;
     loop {
         let next_motor = m_heads
             .iter()
             .enumerate()
-            .filter_map(|(i, h)| h.as_ref().map(|r| (i, r[0])))
+            .filter_map(|(i, h)| h.as_ref().map(|r| (i, r.0)))
             .fold(None, |best: Option<(usize, f64)>, (i, t)| match best {
                 Some((_, bt)) if bt <= t => best,
                 _ => Some((i, t)),
@@ -504,53 +646,44 @@ fn merge(
                 torque_cmd: [r[11], r[12], r[13], r[14]],
             };
             sink.vehicle(&s)?;
-            summary.vehicle_samples += 1;
-            last_t = last_t.max(s.t);
             v_head = match vehicle.as_mut() {
                 Some(v) => v.next()?,
                 None => None,
             };
         } else if let Some((i, _)) = next_motor {
-            let Some(r) = m_heads[i].take() else { break };
-            let (vd, vq) = if delay == 0 {
-                (r[5], r[6])
-            } else {
-                let q = &mut voltages[i];
-                q.push_back((r[5], r[6]));
-                if q.len() > delay {
-                    q.pop_front().unwrap_or((f64::NAN, f64::NAN))
-                } else {
-                    (f64::NAN, f64::NAN)
-                }
+            let Some((t, item)) = m_heads.get_mut(i).and_then(Option::take) else {
+                break;
             };
-            let s = MotorSample {
-                t: r[0],
-                ia: r[1],
-                ib: r[2],
-                theta: if park_shift == 0.0 {
-                    r[3]
-                } else {
-                    wrap_2pi(r[3] + park_shift)
-                },
-                omega_r: r[4],
-                vd,
-                vq,
+            let Some((id, stream)) = motors.get_mut(i) else {
+                break;
             };
-            sink.motor(motors[i].0, &s)?;
-            summary.motor_samples += 1;
-            last_t = last_t.max(s.t);
-            m_heads[i] = motors[i].1.next()?;
+            sink.motor(*id, t, item)?;
+            if let Some(h) = m_heads.get_mut(i) {
+                *h = stream.next()?;
+            }
         }
     }
-    fn end<const N: usize>(s: &Stream<N>) -> Option<LogEnd> {
+    fn end<T>(s: &Stream<T>) -> Option<LogEnd> {
         s.end
     }
-    summary.flagged = vehicle.as_ref().and_then(end).map_or(0, |e| e.flagged)
-        + motors
-            .iter()
-            .filter_map(|(_, m)| end(m))
-            .map(|e| e.flagged)
-            .sum::<u64>();
+    let ends: Vec<LogEnd> = vehicle
+        .as_ref()
+        .and_then(end)
+        .into_iter()
+        .chain(motors.iter().filter_map(|(_, m)| end(m)))
+        .collect();
+    summary.vehicle_samples = vehicle.as_ref().and_then(end).map_or(0, |e| e.samples);
+    summary.motor_samples = motors
+        .iter()
+        .filter_map(|(_, m)| end(m))
+        .map(|e| e.samples)
+        .sum();
+    summary.flagged = ends.iter().map(|e| e.flagged).sum();
+    let last_t = ends
+        .iter()
+        .map(|e| e.last_t)
+        .filter(|t| t.is_finite())
+        .fold(0.0f64, f64::max);
     // The run lasted until one period after its last sample (of the vehicle log in a vehicle
     // recording, of the motor log on the bench), as `simulate` counts it.
     let main_log = match rec.meta.kind {

@@ -48,6 +48,18 @@ impl Table {
         })
     }
 
+    /// A table of no columns and no file, to stand in for one moved elsewhere for a while.
+    pub fn empty() -> Self {
+        Table {
+            names: Vec::new(),
+            csv: None,
+            csv_stride: 1,
+            keep_stride: 1,
+            rows: 0,
+            kept: Vec::new(),
+        }
+    }
+
     /// Appends one row (`values` in column order).
     pub fn push(&mut self, values: &[f64]) -> Result<()> {
         if self.rows % self.csv_stride == 0

@@ -282,6 +282,41 @@ fn events(dir: &Path) -> serde_json::Value {
     v["events"].clone()
 }
 
+/// The replay runs each motor's low level on its log's thread and hands only its event
+/// changes to the integrated decision: motor-sensor faults in the vehicle (Table 6) and on
+/// the bench must still come out as live.
+#[test]
+fn motor_sensor_faults_replay_to_the_live_decision_in_the_vehicle_and_on_the_bench() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper");
+    for (name, file, want) in [
+        ("replay-low-vehicle", "vehicle-fl-current-a.toml", "motor.fl.current_a"),
+        ("replay-low-bench", "fig9-ac6-torque-control.toml", "motor.bench.position"),
+    ] {
+        let text = std::fs::read_to_string(root.join(file)).unwrap();
+        let (dir, live, replay) = record_and_replay(name, &text);
+        let live_events = events(&live);
+        let faults: Vec<&str> = live_events
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|e| e["fault"].as_str())
+            .collect();
+        assert!(faults.contains(&want), "{file}: {faults:?}");
+        assert_eq!(live_events, events(&replay), "{file}");
+        let low = if file.starts_with("fig9") {
+            "lowlevel_bench.csv"
+        } else {
+            "lowlevel_fl.csv"
+        };
+        assert_eq!(
+            std::fs::read(live.join("trace").join(low)).unwrap(),
+            std::fs::read(replay.join("trace").join(low)).unwrap(),
+            "{file}: {low}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
+
 #[test]
 fn a_csv_recording_replays_to_the_live_diagnosis() {
     let text = SHORT

@@ -309,3 +309,68 @@ fn high_level_lag_after_a_sensor_fault_is_not_a_second_fault() {
         Some((FaultTarget::CurrentA(FL), false))
     );
 }
+
+#[test]
+fn a_low_level_run_elsewhere_and_integrated_gives_the_decisions_of_step_motor() {
+    for (fault, h) in [
+        (Fault::OffsetA(100.0), Some((0.2, 0.3))),
+        (Fault::GainB(2.0), None),
+        (Fault::Theta(0.1), Some((0.18, 0.45))),
+        (Fault::None, Some((0.2, 0.3))),
+    ] {
+        let mk = || {
+            Diagnoser::new_vehicle(
+                crate::vehicle::VehicleModelParams::default(),
+                AC6.model(),
+                DiagnoserConfig::default(),
+                1e-3,
+                H,
+            )
+            .unwrap()
+        };
+        let (mut whole, mut split) = (mk(), mk());
+        let mut low = split.low_level(FL).clone();
+        let mut bench = Bench::new(AC6, 3);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let mut h_on = false;
+        let mut integrated_steps = 0;
+        for k in 0..10_000usize {
+            let t = k as f64 * H;
+            let f = if (0.15..0.35).contains(&t) {
+                fault
+            } else {
+                Fault::None
+            };
+            let s = bench.step(t, if t < 0.02 { 0.0 } else { 300.0 }, 150.0, f);
+            let one = *whole.step_motor(FL, &s);
+            let other = *low.step(&s);
+            assert_eq!(one.flags, other.flags, "t = {t}");
+            if !other.changes.is_empty() {
+                split.integrate_low_level(FL, t, &other.changes);
+                integrated_steps += 1;
+            }
+            if k % 20 == 19 {
+                let want = h.is_some_and(|(a, b)| (a..b).contains(&t));
+                let mut ch = Vec::new();
+                if want != h_on {
+                    let mut e = h_event(t);
+                    if !want {
+                        e.cleared_at = Some(t);
+                    }
+                    ch.push(if want {
+                        EventChange::Began(e)
+                    } else {
+                        EventChange::Ended(e)
+                    });
+                }
+                h_on = want;
+                a.extend(whole.apply_high_level(t, ch.iter()).changes.iter().copied());
+                b.extend(split.apply_high_level(t, ch.iter()).changes.iter().copied());
+            }
+        }
+        if !matches!(fault, Fault::None) {
+            assert!(integrated_steps > 0 && !a.is_empty(), "{fault:?}: no event");
+        }
+        assert_eq!(a, b, "{fault:?}");
+    }
+}
