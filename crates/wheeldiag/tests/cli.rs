@@ -289,8 +289,16 @@ fn events(dir: &Path) -> serde_json::Value {
 fn motor_sensor_faults_replay_to_the_live_decision_in_the_vehicle_and_on_the_bench() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper");
     for (name, file, want) in [
-        ("replay-low-vehicle", "vehicle-fl-current-a.toml", "motor.fl.current_a"),
-        ("replay-low-bench", "fig9-ac6-torque-control.toml", "motor.bench.position"),
+        (
+            "replay-low-vehicle",
+            "vehicle-fl-current-a.toml",
+            "motor.fl.current_a",
+        ),
+        (
+            "replay-low-bench",
+            "fig9-ac6-torque-control.toml",
+            "motor.bench.position",
+        ),
     ] {
         let text = std::fs::read_to_string(root.join(file)).unwrap();
         let (dir, live, replay) = record_and_replay(name, &text);
