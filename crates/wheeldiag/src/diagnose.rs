@@ -117,7 +117,7 @@ struct Feed<'a> {
     truth: VehicleTrace,
 }
 
-impl SampleSink<EventChanges<FaultTarget, SLOTS>> for Feed<'_> {
+impl SampleSink<Box<EventChanges<FaultTarget, SLOTS>>> for Feed<'_> {
     fn vehicle(&mut self, s: &VehicleSample) -> Result<()> {
         let _ = Observer::vehicle(self.collector, s, &self.truth);
         self.collector.take_error()
@@ -127,7 +127,7 @@ impl SampleSink<EventChanges<FaultTarget, SLOTS>> for Feed<'_> {
         &mut self,
         motor: MotorId,
         t: f64,
-        changes: EventChanges<FaultTarget, SLOTS>,
+        changes: Box<EventChanges<FaultTarget, SLOTS>>,
     ) -> Result<()> {
         if let Some(d) = &mut self.collector.diagnosis {
             d.integrate_motor(motor, t, &changes);
@@ -146,7 +146,7 @@ struct Lane {
 }
 
 impl MotorLane for Lane {
-    type Item = EventChanges<FaultTarget, SLOTS>;
+    type Item = Box<EventChanges<FaultTarget, SLOTS>>;
 
     fn sample(&mut self, s: &MotorSample) -> Result<Option<Self::Item>> {
         let mut tr = self.truth;

@@ -169,13 +169,21 @@ pub struct LowLevelLane {
 }
 
 impl LowLevelLane {
-    /// Diagnoses one sample of the motor; returns the step's event changes, if any.
-    pub fn sample(&mut self, s: &MotorSample) -> Result<Option<EventChanges<FaultTarget, SLOTS>>> {
+    /// Diagnoses one sample of the motor; returns the step's event changes, if any (boxed:
+    /// they are rare, and the return value of every other step stays one word).
+    pub fn sample(
+        &mut self,
+        s: &MotorSample,
+    ) -> Result<Option<Box<EventChanges<FaultTarget, SLOTS>>>> {
         let out = self.low.step(s);
         if let Some(t) = &mut self.trace {
             t.push(&low_trace_row(out))?;
         }
-        Ok((!out.changes.is_empty()).then_some(out.changes))
+        Ok(if out.changes.is_empty() {
+            None
+        } else {
+            Some(Box::new(out.changes))
+        })
     }
 }
 
