@@ -11,6 +11,8 @@
 use core::f64::consts::FRAC_PI_2;
 
 const SQRT3: f64 = 1.732_050_807_568_877_2;
+/// 1/√3 (a product instead of a division in every transform).
+const FRAC_1_SQRT3: f64 = 0.577_350_269_189_625_8;
 
 /// A pair in the stationary α-β frame.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -53,7 +55,7 @@ impl SinCos {
 pub fn clarke(a: f64, b: f64) -> AlphaBeta {
     AlphaBeta {
         alpha: a,
-        beta: (a + 2.0 * b) / SQRT3,
+        beta: (a + 2.0 * b) * FRAC_1_SQRT3,
     }
 }
 

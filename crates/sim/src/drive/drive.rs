@@ -126,21 +126,36 @@ pub(crate) const INV: [f64; 157] = {
     t
 };
 
-/// sin and cos of `θ + δ` from those of `θ` for a small `δ` (a rotation; 8th-order series,
-/// error below 1e-16 for |δ| < 0.1 rad, else libm).
+/// Largest rotation per call that the series of [`rotation`] covers, rad.
+const SMALL_ANGLE: f64 = 0.1;
+
+/// cos and sin of a small angle `delta` (|δ| < [`SMALL_ANGLE`]): 8th-order series, error
+/// below 1e-16.
 #[inline]
-fn advance(sc: SinCos, theta: f64, delta: f64) -> SinCos {
-    if delta.abs() >= 0.1 {
-        return SinCos::of(theta + delta);
-    }
+fn rotation(delta: f64) -> SinCos {
     let d2 = delta * delta;
     let c = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30] * (1.0 - d2 * INV[56])));
     let s = delta
         * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20] * (1.0 - d2 * INV[42] * (1.0 - d2 * INV[72]))));
+    SinCos { sin: s, cos: c }
+}
+
+/// `sc` (sin and cos of some θ) rotated by the angle whose sin and cos are `r`.
+#[inline]
+fn rotate(sc: SinCos, r: SinCos) -> SinCos {
     SinCos {
-        sin: sc.sin * c + sc.cos * s,
-        cos: sc.cos * c - sc.sin * s,
+        sin: sc.sin * r.cos + sc.cos * r.sin,
+        cos: sc.cos * r.cos - sc.sin * r.sin,
     }
+}
+
+/// sin and cos of `θ + δ` from those of `θ` (a rotation for a small `δ`, else libm).
+#[inline]
+fn advance(sc: SinCos, theta: f64, delta: f64) -> SinCos {
+    if delta.abs() >= SMALL_ANGLE {
+        return SinCos::of(theta + delta);
+    }
+    rotate(sc, rotation(delta))
 }
 
 /// One IPMSM drive with its plant.
@@ -306,7 +321,15 @@ impl Drive {
             self.omega_last = omega_mech;
         }
         let we = self.np * self.omega_last;
-        let v_plant = park(v_ab, advance(self.sc, self.theta, we * half));
+        // The true angle's rotation over half a step (to mid-step) and over the whole step.
+        let small = (we * self.dt).abs() < SMALL_ANGLE;
+        let r_half = rotation(we * half);
+        let sc_mid = if small {
+            rotate(self.sc, r_half)
+        } else {
+            SinCos::of(self.theta + we * half)
+        };
+        let v_plant = park(v_ab, sc_mid);
         let te = self.plant.step(v_plant, we);
 
         let theta_old = self.theta;
@@ -321,8 +344,16 @@ impl Drive {
         self.steps += 1;
         self.sc = if self.steps % RESYNC_STEPS == 0 {
             SinCos::of(self.theta)
+        } else if small {
+            // Twice the half-step angle: cos 2h = c² − s², sin 2h = 2 s c.
+            let (c, s) = (r_half.cos, r_half.sin);
+            let r_full = SinCos {
+                sin: 2.0 * s * c,
+                cos: (c - s) * (c + s),
+            };
+            rotate(self.sc, r_full)
         } else {
-            advance(self.sc, theta_old, we * self.dt)
+            SinCos::of(theta_old + we * self.dt)
         };
         self.update_phase_currents();
         let i = self.plant.currents();

@@ -43,7 +43,7 @@ impl Inverter {
             let ic = -ia - ib;
             let e = |i: f64| -self.dv * (i * self.inv_band).clamp(-1.0, 1.0);
             let (ea, eb, ec) = (e(ia), e(ib), e(ic));
-            let mean = (ea + eb + ec) / 3.0;
+            let mean = (ea + eb + ec) * (1.0 / 3.0);
             let err = clarke(ea - mean, eb - mean);
             out = limit(
                 AlphaBeta {
