@@ -155,6 +155,7 @@ pub fn vehicle_model(v: &VehicleParams, m: &MotorParams) -> VehicleModelParams {
         f_roll: v.rolling_resistance,
         f_roll_speed: v.rolling_resistance_speed,
         aero_drag: 0.5 * v.air_density * v.drag_coefficient * v.frontal_area,
+        drive_friction: m.f,
         compliance_steer_f: v.compliance_steer_front,
     }
 }

@@ -18,6 +18,7 @@
 //! | `radius.offset_tc`, `radius.offset_max`, `radius.hold_time` | rolling-radius calibration of the slips, per wheel (`residual::radius`), and its hold after any residual over threshold | s, -, s | 5.0, 0.02, 1.0 | a ±0.2 % radius error alone alarmed 39 of 40 fault-free campaign runs (before this calibration); learnt slowly from the nominal (a fault at the start must not be learnt), so it serves long drives, not the first seconds; 2 % covers pressure, wear and load |
 //! | `ax.offset_tc`, `ax.offset_max` | accelerometer offset compensation of `k_x` and the loads (r6's straight-ahead mean) | s, m/s² | 1.0, 0.2 | the 0.05 m/s² offset (1σ) is 20 % of `a_x` at throttle 0.2 and moved r1-r4 by ~6 rad/s² through `k_x`; 0.2 = 4σ, the paper's +g fault is never learnt |
 //! | `kx.tc` | memory of the online `k_x` (eq. 13, instrumental variable `sign φ`) | s | 0.3 | long enough to average the slip noise (k_x within 2 % of the plant's), short enough to forget a wheel-speed fault within ~0.5 s |
+//! | `kx.calibration_tc` | memory of the calibrated `k_x` of r9-r12 (`residual::kx_calibration`): running mean of the online `k_x`, then exponential; held while a residual is over threshold | s | 3.0 | 0 gives eq. (25)'s nominal `k_x`; with it, a 7 % payload and 17 % more rolling resistance put r9-r12 at their thresholds on a 110 km/h cruise; a fault is seen within the debounce, far faster |
 //! | `kx.hold_time` | `k_x` held this long after r6 fired | s | 0 | off: Table 2's `a_x` column reaches r1-r4 through `k_x` |
 //! | `kx.min_excitation` | `k_x` is updated while the eq. 13 divisor exceeds this × m g | 1 | 0.02 | |
 //! | `kx.min`, `kx.max` | clamp of `k_x` | 1 | 0.2, 1.5 | |
@@ -121,6 +122,7 @@ impl Default for HighLevelConfig {
                     min: 0.2,
                     max: 1.5,
                     hold_time: 0.0,
+                    calibration_tc: 3.0,
                 },
                 yaw_offset: YawOffsetSettings {
                     tc: 1.0,
@@ -201,6 +203,7 @@ impl HighLevelConfig {
             "radius.hold_time" => r.radius.hold_time = non_negative(name, value)?,
             "kx.hold_time" => r.kx.hold_time = non_negative(name, value)?,
             "kx.tc" => r.kx.tc = positive(name, value)?,
+            "kx.calibration_tc" => r.kx.calibration_tc = non_negative(name, value)?,
             "kx.min_excitation" => r.kx.min_excitation = positive(name, value)?,
             "kx.min" => r.kx.min = positive(name, value)?,
             "kx.max" => r.kx.max = positive(name, value)?,

@@ -199,7 +199,10 @@ fn fault_free_consistent_data_keeps_every_residual_near_zero() {
 
 #[test]
 fn kx_estimate_converges_to_the_true_tire_and_keeps_r1_r4_at_zero() {
-    let run = run_straight(80.0, 0.8, Fault::None, HighLevelConfig::default());
+    // r9-r12 in the paper's form: the nominal k_x (no calibration).
+    let mut cfg = HighLevelConfig::default();
+    cfg.set("kx.calibration_tc", 0.0).unwrap();
+    let run = run_straight(80.0, 0.8, Fault::None, cfg);
     let last = run.outputs.last().unwrap();
     assert!(
         (last.values.kx - run.plant_kx).abs() < 2e-3,
@@ -218,6 +221,66 @@ fn kx_estimate_converges_to_the_true_tire_and_keeps_r1_r4_at_zero() {
         (r9 - expected).abs() < 0.05 * expected.abs(),
         "{r9} vs {expected}"
     );
+}
+
+#[test]
+fn calibrated_kx_takes_the_tire_model_error_out_of_r9_r12() {
+    // The same softer tire with the default calibration of r9-r12's k_x: once the running
+    // mean has seen the online k_x, r9-r12 lose the model error that the nominal k_x leaves.
+    let run = run_straight(80.0, 0.8, Fault::None, HighLevelConfig::default());
+    let last = run.outputs.last().unwrap();
+    let nominal_error = last.values.fx_nominal[0] * (1.0 - 0.8) * 0.32 / 1.3;
+    for j in 8..12 {
+        let r = last.values.r[j];
+        assert!(
+            r.abs() < 0.05 * nominal_error.abs(),
+            "r{} = {r} vs {nominal_error} uncalibrated",
+            j + 1
+        );
+    }
+    assert!(run.began.is_empty(), "{:?}", run.began);
+}
+
+#[test]
+fn drive_friction_is_taken_off_the_commanded_torque() {
+    // The plant's drives deliver T_m − F ω (F = 0.05 N m s/rad, 2.5 N m at 50 rad/s): the
+    // model that knows F keeps r1-r4 and r9-r12 at zero; without it they read F ω / I_ω.
+    let f = 0.05;
+    for model_f in [f, 0.0] {
+        let p = VehicleModelParams {
+            drive_friction: model_f,
+            ..VehicleModelParams::default()
+        };
+        let mut cfg = HighLevelConfig::default();
+        cfg.set("radius.offset_tc", 0.0).unwrap();
+        cfg.set("kx.calibration_tc", 0.0).unwrap();
+        let mut d = HighLevelDiagnoser::new(p, cfg, DT).unwrap();
+        let mut plant = StraightPlant::new(VehicleModelParams::default(), 1.0, 15.0);
+        let mut omega = [15.0 / p.r_eff; 4];
+        let mut last = None;
+        for k in 0..4000 {
+            let cmd = [40.0; 4];
+            let delivered = [0, 1, 2, 3].map(|i| cmd[i] - f * omega[i]);
+            let s = plant.advance(k as f64 * DT, cmd, delivered);
+            omega = s.omega;
+            last = Some(*d.step(&s));
+        }
+        let last = last.unwrap();
+        let expected = if model_f > 0.0 {
+            0.0
+        } else {
+            f * omega[0] / p.i_w
+        };
+        assert!(expected == 0.0 || expected > 1.0, "{expected}");
+        for j in [0, 1, 2, 3, 8, 9, 10, 11] {
+            let r = last.values.r[j];
+            assert!(
+                (r - expected).abs() < 0.05 * expected.max(1.0),
+                "model F = {model_f}: r{} = {r}, expected {expected}",
+                j + 1
+            );
+        }
+    }
 }
 
 #[test]

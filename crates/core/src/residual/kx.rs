@@ -35,6 +35,9 @@ pub struct KxSettings {
     pub max: f64,
     /// Time the estimate is held after a bicycle-model residual fired, s.
     pub hold_time: f64,
+    /// Time constant of the calibrated `k_x` of r9-r12 ([`super::kx_calibration`]), s; 0: the
+    /// nominal `k_x` (the paper's form).
+    pub calibration_tc: f64,
 }
 
 /// The recursive estimator of `k_x`.
@@ -118,6 +121,7 @@ mod tests {
         min: 0.1,
         max: 3.0,
         hold_time: 1.0,
+        calibration_tc: 0.0,
     };
 
     #[test]

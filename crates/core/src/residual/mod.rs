@@ -12,6 +12,7 @@
 pub mod gps;
 pub mod inputs;
 pub mod kx;
+pub mod kx_calibration;
 pub mod lateral;
 pub mod radius;
 pub mod wheel;
@@ -24,6 +25,7 @@ use crate::vehicle::slip::{longitudinal_slips, wheel_frame_speeds};
 use crate::vehicle::wheel::ROLLING_FADE_SPEED;
 use inputs::{ConditionedInputs, channel as ch};
 use kx::{KxEstimator, KxSettings};
+use kx_calibration::KxCalibration;
 use radius::{RadiusSettings, RollingRadius};
 use yaw_offset::{YawOffset, YawOffsetSettings};
 
@@ -170,7 +172,7 @@ pub struct ResidualValues {
     pub kappa: [f64; 4],
     /// Longitudinal forces with the online `k_x` (eq. 14), N.
     pub fx: [f64; 4],
-    /// Longitudinal forces with the nominal `k_x` (eq. 25), N.
+    /// Longitudinal forces with the known `k_x` of eq. (25) (calibrated, `kx_calibration`), N.
     pub fx_nominal: [f64; 4],
     /// Vertical loads (eq. 8), N.
     pub fz: [f64; 4],
@@ -253,6 +255,8 @@ pub struct ResidualGenerator {
     yaw_offset: YawOffset,
     ax_offset: YawOffset,
     radius: RollingRadius,
+    /// The calibrated `k_x` of r9-r12.
+    kx_cal: KxCalibration,
     /// `LP{v_c}`: the wheel-frame speeds through the input filter's low-pass.
     vc_filter: crate::math::filter::LowPassBank<4>,
     /// r6 of the previous step, m/s².
@@ -280,6 +284,12 @@ impl ResidualGenerator {
             yaw_offset: YawOffset::new(&s.yaw_offset, dt),
             ax_offset: YawOffset::new(&s.ax_offset, dt),
             radius: RollingRadius::new(&s.radius, dt),
+            kx_cal: KxCalibration::new(
+                p.k_x,
+                s.kx.calibration_tc,
+                dt,
+                holdoff_samples(s.radius.hold_time, dt),
+            ),
             vc_filter: crate::math::filter::LowPassBank::new(dt, s.filter_tc),
             last_r6: 0.0,
             kx_hold: 0,
@@ -312,6 +322,7 @@ impl ResidualGenerator {
     pub fn hold_radius(&mut self, hold: bool) {
         if hold {
             self.radius.hold(0b1111);
+            self.kx_cal.hold();
         }
     }
 
@@ -394,10 +405,13 @@ impl ResidualGenerator {
         let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && self.kx_hold == 0;
         self.kx_hold = self.kx_hold.saturating_sub(1);
         let kx = self.kx.update(y, phi, kx_inputs);
+        self.kx_cal.update(kx, self.kx.observable());
+        let kx_known = self.kx_cal.value();
 
         // Model wheel accelerations (eq. 9) with both force estimates, minus the filtered
         // measured ones (eq. 10); the rolling-resistance moment as in
-        // `vehicle::wheel::rolling_resistance`, its coefficient growing with speed.
+        // `vehicle::wheel::rolling_resistance`, its coefficient growing with speed; the drive's
+        // own friction `F ω` taken off the commanded torque.
         let f_roll = (p.f_roll + p.f_roll_speed * libm::fabs(f.vx)) * d.rolling;
         let mut r_on = [0.0; 4];
         let mut r_nom = [0.0; 4];
@@ -417,9 +431,9 @@ impl ResidualGenerator {
         {
             let base = z * t;
             *fo = kx * base;
-            *fnom = p.k_x * base;
+            *fnom = kx_known * base;
             let s = (w * (1.0 / ROLLING_FADE_SPEED)).clamp(-1.0, 1.0);
-            let free = tq - f_roll * z * s;
+            let free = tq - f_roll * z * s - p.drive_friction * w;
             *a = (free - p.r_eff * *fo) * d.inv_i_w - wd;
             *b = (free - p.r_eff * *fnom) * d.inv_i_w - wd;
             // The force the wheel's own dynamics give, as a share of the nominal peak

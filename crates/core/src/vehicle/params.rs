@@ -61,6 +61,12 @@ pub struct VehicleModelParams {
     /// `aero_drag v_x²`. Eq. (11) neglects it; the `k_x` regression adds it to `m a_x` (at
     /// 130 km/h it is most of the drive force). 0 gives the paper's form.
     pub aero_drag: f64,
+    /// `drive_friction`: viscous friction of each in-wheel drive (bearings, seals, iron
+    /// losses), N·m·s/rad: the shaft delivers `T_m − F ω` of the commanded `T_m` (the friction
+    /// coefficient `F` of the motor's parameter table, seed paper Table 4), so eq. (9) becomes
+    /// `I_ω ω̇ = T_m − F ω − r_eff F_x − M_yrr`. At 100 km/h and `F = 0.02` it is 1.8 N·m, a
+    /// wheel acceleration of 1.4 rad/s² on every wheel residual. 0 gives the paper's form.
+    pub drive_friction: f64,
     /// `compliance_steer_f`: lateral-force compliance steer of each front wheel, rad/N: the
     /// wheel turns by `δ − e F_y` (steering system and bushing compliance, Gillespie ch. 6), used
     /// for the front wheel-frame speeds of the slips. 0: rigid steering.
@@ -98,6 +104,7 @@ impl Default for VehicleModelParams {
             f_roll: 0.010,
             f_roll_speed: 0.0,
             aero_drag: 0.0,
+            drive_friction: 0.0,
             compliance_steer_f: 0.0,
         }
     }
@@ -136,13 +143,15 @@ impl VehicleModelParams {
             "c_alpha_f" => &mut self.c_alpha_f,
             "c_alpha_r" => &mut self.c_alpha_r,
             "g" => &mut self.g,
-            "k_f" | "k_r" | "f_roll" | "f_roll_speed" | "aero_drag" | "compliance_steer_f" => {
+            "k_f" | "k_r" | "f_roll" | "f_roll_speed" | "aero_drag" | "drive_friction"
+            | "compliance_steer_f" => {
                 let v = non_negative(name, value)?;
                 match name {
                     "k_f" => self.k_f = v,
                     "k_r" => self.k_r = v,
                     "f_roll" => self.f_roll = v,
                     "f_roll_speed" => self.f_roll_speed = v,
+                    "drive_friction" => self.drive_friction = v,
                     "compliance_steer_f" => self.compliance_steer_f = v,
                     _ => self.aero_drag = v,
                 }
@@ -186,6 +195,7 @@ impl VehicleModelParams {
         }
         non_negative("f_roll", self.f_roll)?;
         non_negative("f_roll_speed", self.f_roll_speed)?;
+        non_negative("drive_friction", self.drive_friction)?;
         non_negative("aero_drag", self.aero_drag)?;
         non_negative("compliance_steer_f", self.compliance_steer_f)?;
         if self.sprung_mass > self.mass {

@@ -257,6 +257,7 @@ pub fn model_keys(m: &VehicleModelParams) -> Vec<(&'static str, f64)> {
         ("f_roll", m.f_roll),
         ("f_roll_speed", m.f_roll_speed),
         ("aero_drag", m.aero_drag),
+        ("drive_friction", m.drive_friction),
     ]
 }
 
