@@ -121,6 +121,17 @@ pub fn lateral_fit(v: &VehicleParams) -> TanhFit {
     )
 }
 
+/// Load sensitivity of the slip stiffness per unit load, for `model.eps_x_load`: the secant
+/// slope of `(K_x/F_z)(F_z) / (K_x/F_z)(F_z0)` against `F_z/F_z0` over `F_z0 (1 ± 0.4)`
+/// (the range of the wheel loads in a 0.4 g turn or stop), `F_z0` the mean static load.
+pub fn slip_stiffness_load_sensitivity(v: &VehicleParams) -> f64 {
+    let tire: MagicFormula = v.tire();
+    let fz0 = mean_static_load(v);
+    let per_load = |fz: f64| tire.slip_stiffness(fz) / fz;
+    let (lo, hi) = (0.6 * fz0, 1.4 * fz0);
+    (per_load(hi) - per_load(lo)) / (0.8 * per_load(fz0))
+}
+
 /// Effective axle cornering stiffness with the front wheels' lateral-force compliance steer
 /// `e` (rad/N per wheel): `F = C_w (α − e F)` per wheel gives `C_axle = C / (1 + C e / 2)`.
 fn with_compliance(c_axle: f64, e: f64) -> f64 {
@@ -145,6 +156,7 @@ pub fn vehicle_model(v: &VehicleParams, m: &MotorParams) -> VehicleModelParams {
         i_w: v.wheel_inertia + m.j,
         k_x: lon.k,
         eps_x: lon.eps,
+        eps_x_load: slip_stiffness_load_sensitivity(v),
         k_y: lat.k,
         eps_y: lat.eps,
         c_alpha_f: with_compliance(v.cornering_stiffness_front(), v.compliance_steer_front),
@@ -193,6 +205,29 @@ mod tests {
             assert!(fit.rms_error < 0.08 * peak.abs(), "{fit:?} vs peak {peak}");
             assert!(fit.k > 0.5 && fit.k < 1.5, "{fit:?}");
         }
+    }
+
+    #[test]
+    fn the_load_sensitive_slip_factor_follows_the_magic_formula_stiffness() {
+        let (v, m) = presets();
+        let n = vehicle_model(&v, &m);
+        let tire = v.tire();
+        // The diagnoser's F_z0 = m g / 4 (the fit is at the mean static load, the same).
+        let fz0 = n.mass * n.g / 4.0;
+        let q = n.eps_x_load;
+        assert!(q.abs() > 0.02 && q.abs() < 0.9, "{q}");
+        for share in [0.6, 0.8, 1.0, 1.2, 1.4] {
+            let fz = share * fz0;
+            let model = n.k_x * n.eps_x * (1.0 + q * (share - 1.0)) * fz;
+            let plant = tire.slip_stiffness(fz);
+            assert!(
+                (model / plant - 1.0).abs() < 0.03,
+                "F_z = {fz}: model slope {model} vs Magic Formula {plant}"
+            );
+        }
+        // Without the sensitivity the same model is off by more at the ends of the range.
+        let flat = n.k_x * n.eps_x * 0.6 * fz0;
+        assert!((flat / tire.slip_stiffness(0.6 * fz0) - 1.0).abs() > 0.05);
     }
 
     #[test]

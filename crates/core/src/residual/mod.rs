@@ -213,6 +213,8 @@ struct Derived {
     inv_r_eff: f64,
     /// `1 / ε_x`.
     inv_eps_x: f64,
+    /// `4 / (m g)`: inverse of the mean static wheel load, 1/N.
+    inv_fz0: f64,
 }
 
 impl Derived {
@@ -226,6 +228,7 @@ impl Derived {
             inv_r_m: 1.0 / (p.r_eff * p.mass),
             inv_r_eff: 1.0 / p.r_eff,
             inv_eps_x: 1.0 / p.eps_x,
+            inv_fz0: 4.0 / (p.mass * p.g),
             front_lateral: 0.5 * p.mass * p.lr / p.wheelbase(),
             rear_lateral: p.mass * p.lf / (p.wheelbase() * p.c_alpha_r),
             front_tire_lateral: {
@@ -387,7 +390,9 @@ impl ResidualGenerator {
         let ax_offset = self.ax_offset.update(self.last_r6, 0.0, ax_ok);
         let ax = f.ax - ax_offset;
         let fz = d.loads.loads(ax, f.ay);
-        let th = tanh4(kappa.map(|k| p.eps_x * k));
+        // ε_x per wheel with the tire's load sensitivity (`model.eps_x_load`).
+        let eps = fz.map(|z| p.eps_x * (1.0 + p.eps_x_load * (z * d.inv_fz0 - 1.0)));
+        let th = tanh4([0, 1, 2, 3].map(|i| eps[i] * kappa[i]));
         let [t0, t1, t2, t3] = th;
         let [z0, z1, z2, z3] = fz;
 

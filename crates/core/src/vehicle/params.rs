@@ -36,6 +36,11 @@ pub struct VehicleModelParams {
     pub k_x: f64,
     /// `eps_x`: longitudinal tanh-tire slip factor ε_x (eq. 4), dimensionless.
     pub eps_x: f64,
+    /// `eps_x_load`: load sensitivity of the slip factor, dimensionless: wheel i uses
+    /// `ε_x (1 + eps_x_load (F_z,i / F_z0 − 1))` with `F_z0 = m g / 4`, so that the slip stiffness
+    /// per unit load follows the tire's (a Magic Formula tire's `K_x / F_z` falls by ~10 % from
+    /// the outer to the inner wheels in a 0.3 g turn; eq. 4 keeps it constant). 0 gives eq. (4).
+    pub eps_x_load: f64,
     /// `k_y`: lateral tanh-tire factor (eq. 5), dimensionless.
     pub k_y: f64,
     /// `eps_y`: lateral tanh-tire slip factor ε_y (eq. 5), 1/rad.
@@ -91,6 +96,7 @@ impl Default for VehicleModelParams {
             i_w: 1.3,
             k_x: 1.0,
             eps_x: 17.0,
+            eps_x_load: 0.0,
             k_y: 0.9,
             eps_y: 10.0,
             // chosen: about k_y ε_y F_z,axle with a mild understeer (rear stiffer).
@@ -143,6 +149,13 @@ impl VehicleModelParams {
             "c_alpha_f" => &mut self.c_alpha_f,
             "c_alpha_r" => &mut self.c_alpha_r,
             "g" => &mut self.g,
+            "eps_x_load" => {
+                if !value.is_finite() || value.abs() >= 1.0 {
+                    return Err(ConfigError::invalid(name, "must be finite, |x| < 1"));
+                }
+                self.eps_x_load = value;
+                return Ok(());
+            }
             "k_f" | "k_r" | "f_roll" | "f_roll_speed" | "aero_drag" | "drive_friction"
             | "compliance_steer_f" => {
                 let v = non_negative(name, value)?;
@@ -196,6 +209,12 @@ impl VehicleModelParams {
         non_negative("f_roll", self.f_roll)?;
         non_negative("f_roll_speed", self.f_roll_speed)?;
         non_negative("drive_friction", self.drive_friction)?;
+        if !(self.eps_x_load.is_finite() && self.eps_x_load.abs() < 1.0) {
+            return Err(ConfigError::invalid(
+                "eps_x_load",
+                "must be finite, |x| < 1",
+            ));
+        }
         non_negative("aero_drag", self.aero_drag)?;
         non_negative("compliance_steer_f", self.compliance_steer_f)?;
         if self.sprung_mass > self.mass {
@@ -222,6 +241,19 @@ mod tests {
         let e = p.set("i_w", -1.0).unwrap_err();
         assert_eq!((e.kind(), e.key()), (ConfigErrorKind::InvalidValue, "i_w"));
         assert!(p.set("lf", f64::NAN).is_err());
+        // The slip factor's load sensitivity may be negative, not beyond ±1.
+        p.set("eps_x_load", -0.3).unwrap();
+        p.set("drive_friction", 0.01).unwrap();
+        assert_eq!((p.eps_x_load, p.drive_friction), (-0.3, 0.01));
+        let e = p.set("eps_x_load", 1.5).unwrap_err();
+        assert_eq!(
+            (e.kind(), e.key()),
+            (ConfigErrorKind::InvalidValue, "eps_x_load")
+        );
+        assert_eq!(
+            p.set("drive_friction", -1.0).unwrap_err().key(),
+            "drive_friction"
+        );
         assert!(p.validate().is_ok());
         p.sprung_mass = 2500.0;
         assert_eq!(p.validate().unwrap_err().key(), "sprung_mass");

@@ -247,6 +247,7 @@ pub fn model_keys(m: &VehicleModelParams) -> Vec<(&'static str, f64)> {
         ("i_w", m.i_w),
         ("k_x", m.k_x),
         ("eps_x", m.eps_x),
+        ("eps_x_load", m.eps_x_load),
         ("k_y", m.k_y),
         ("eps_y", m.eps_y),
         ("c_alpha_f", m.c_alpha_f),

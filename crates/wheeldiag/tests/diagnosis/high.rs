@@ -254,6 +254,47 @@ fn front_slips_follow_the_plant_in_a_tight_low_speed_sine() {
     assert_no_events(&r.diagnosis);
 }
 
+/// Mean of `r_j / th_j` over `[from, to]` for j = 1..=12 (index j-1).
+fn mean_ratio(r: &MemoryRun, j: usize, from: f64, to: f64) -> f64 {
+    let t = column(r, "t");
+    let x = column(r, NAMES[j - 1]);
+    let th = column(r, &format!("th{j}"));
+    let picked: Vec<f64> = t
+        .iter()
+        .zip(x.iter().zip(th))
+        .filter(|(t, _)| (from..to).contains(*t))
+        .map(|(_, (x, th))| x / th)
+        .collect();
+    picked.iter().sum::<f64>() / picked.len().max(1) as f64
+}
+
+#[test]
+fn a_steady_turn_loads_the_outer_wheels_without_a_side_pattern() {
+    // 27 m/s, a left step steer to ~2.8 m/s²: the inner (left) wheels carry 3.6 kN, the
+    // outer 5.7 kN. The Magic Formula's slip stiffness per unit load falls with the load,
+    // which eq. (4) ignores: with `model.eps_x_load = 0` the inner wheels' residuals sit far
+    // below the outer ones' (the side pattern r1, r3, r9, r11 of the broad campaign's false
+    // alarms); the load-sensitive slip factor (sim::nominal's fit) takes most of it out.
+    let body = "[initial]\nvx = 27.0\n[driver]\nspeed = 27.0\n\
+                steer = [[0.0, 0.0], [3.0, 0.0], [3.5, 0.02]]";
+    let with = run(&drive("turn-load", 9.0, 3, body));
+    let without = run(&drive(
+        "turn-load-off",
+        9.0,
+        3,
+        &format!("{body}\n[diagnosis]\n\"model.eps_x_load\" = 0.0"),
+    ));
+    let side = |r: &MemoryRun| {
+        let inner = (mean_ratio(r, 1, 5.5, 9.0) + mean_ratio(r, 3, 5.5, 9.0)) / 2.0;
+        let outer = (mean_ratio(r, 2, 5.5, 9.0) + mean_ratio(r, 4, 5.5, 9.0)) / 2.0;
+        outer - inner
+    };
+    let (a, b) = (side(&with), side(&without));
+    assert!(b > 0.5, "without load sensitivity: outer - inner = {b}");
+    assert!(a < 0.5 * b, "outer - inner = {a} with, {b} without");
+    assert_no_events(&with.diagnosis);
+}
+
 /// The first event answering a fault in `[start, end + 0.5]`; asserts that it names `target`
 /// and returns the delay.
 fn isolated(text: &str, target: &str, start: f64, end: f64) -> f64 {
