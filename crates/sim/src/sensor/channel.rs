@@ -61,7 +61,7 @@ impl Channel {
     }
 
     /// The healthy sensor output for `truth`, before faults.
-    #[inline]
+    #[inline(always)]
     pub fn healthy(&mut self, truth: f64) -> f64 {
         let noise = if self.noise_std > 0.0 {
             self.noise_std * self.gauss.draw()
@@ -77,7 +77,7 @@ impl Channel {
     }
 
     /// Applies this channel's faults at time `t` to an already measured value.
-    #[inline]
+    #[inline(always)]
     pub fn fault(&mut self, t: f64, measured: f64) -> f64 {
         if self.faults.is_empty() {
             measured
@@ -87,7 +87,7 @@ impl Channel {
     }
 
     /// Measures `truth` at time `t`: healthy output, then faults.
-    #[inline]
+    #[inline(always)]
     pub fn measure(&mut self, t: f64, truth: f64) -> f64 {
         let x = self.healthy(truth);
         self.fault(t, x)

@@ -290,7 +290,7 @@ impl MotorSensors {
 
     /// Samples the drive at time `t`: true phase currents (A), electrical angle (rad) and
     /// mechanical speed (rad/s).
-    #[inline]
+    #[inline(always)]
     pub fn sample(
         &mut self,
         t: f64,
