@@ -390,8 +390,10 @@ impl ResidualGenerator {
         let ax_offset = self.ax_offset.update(self.last_r6, 0.0, ax_ok);
         let ax = f.ax - ax_offset;
         let fz = d.loads.loads(ax, f.ay);
-        // ε_x per wheel with the tire's load sensitivity (`model.eps_x_load`).
-        let eps = fz.map(|z| p.eps_x * (1.0 + p.eps_x_load * (z * d.inv_fz0 - 1.0)));
+        // ε_x per wheel with the tire's load sensitivity (`model.eps_x_load`); the factor
+        // kept within [0.2, 2] whatever load a faulty accelerometer implies.
+        let eps =
+            fz.map(|z| p.eps_x * (1.0 + p.eps_x_load * (z * d.inv_fz0 - 1.0)).clamp(0.2, 2.0));
         let th = tanh4([0, 1, 2, 3].map(|i| eps[i] * kappa[i]));
         let [t0, t1, t2, t3] = th;
         let [z0, z1, z2, z3] = fz;
