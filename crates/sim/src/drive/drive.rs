@@ -177,6 +177,12 @@ pub struct Drive {
     ib: f64,
     omega_last: f64,
     steps: u64,
+    /// Electrical speed the cached rotations are for, rad/s (NaN: none yet).
+    rotation_we: f64,
+    /// Rotation by half a step at `rotation_we`.
+    r_half: SinCos,
+    /// Rotation by a whole step at `rotation_we`.
+    r_full: SinCos,
 }
 
 impl Drive {
@@ -226,6 +232,9 @@ impl Drive {
             ib: 0.0,
             omega_last: 0.0,
             steps: 0,
+            rotation_we: f64::NAN,
+            r_half: SinCos::of(0.0),
+            r_full: SinCos::of(0.0),
         })
     }
 
@@ -321,9 +330,20 @@ impl Drive {
             self.omega_last = omega_mech;
         }
         let we = self.np * self.omega_last;
-        // The true angle's rotation over half a step (to mid-step) and over the whole step.
+        // The true angle's rotation over half a step (to mid-step) and over the whole step;
+        // the speed changes only when the vehicle plant steps, so both are kept until then.
         let small = (we * self.dt).abs() < SMALL_ANGLE;
-        let r_half = rotation(we * half);
+        if we.to_bits() != self.rotation_we.to_bits() {
+            self.rotation_we = we;
+            self.r_half = rotation(we * half);
+            // Twice the half-step angle: cos 2h = c² − s², sin 2h = 2 s c.
+            let (c, s) = (self.r_half.cos, self.r_half.sin);
+            self.r_full = SinCos {
+                sin: 2.0 * s * c,
+                cos: (c - s) * (c + s),
+            };
+        }
+        let r_half = self.r_half;
         let sc_mid = if small {
             rotate(self.sc, r_half)
         } else {
@@ -345,13 +365,7 @@ impl Drive {
         self.sc = if self.steps % RESYNC_STEPS == 0 {
             SinCos::of(self.theta)
         } else if small {
-            // Twice the half-step angle: cos 2h = c² − s², sin 2h = 2 s c.
-            let (c, s) = (r_half.cos, r_half.sin);
-            let r_full = SinCos {
-                sin: 2.0 * s * c,
-                cos: (c - s) * (c + s),
-            };
-            rotate(self.sc, r_full)
+            rotate(self.sc, self.r_full)
         } else {
             SinCos::of(theta_old + we * self.dt)
         };

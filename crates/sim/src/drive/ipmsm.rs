@@ -240,6 +240,8 @@ pub struct Ipmsm {
     i: Dq,
     disc: Discretization,
     disc_omega: f64,
+    /// Torque at the current `i`, N·m.
+    torque: f64,
 }
 
 impl Ipmsm {
@@ -252,6 +254,7 @@ impl Ipmsm {
             i: Dq::default(),
             disc: Discretization::new(&params, 0.0, dt),
             disc_omega: 0.0,
+            torque: 0.0,
         }
     }
 
@@ -269,12 +272,13 @@ impl Ipmsm {
     /// Sets the d-q currents, A (initial condition).
     pub fn set_currents(&mut self, i: Dq) {
         self.i = i;
+        self.torque = self.params.torque(i);
     }
 
     /// Electromagnetic torque now, N·m.
     #[inline]
     pub fn torque(&self) -> f64 {
-        self.params.torque(self.i)
+        self.torque
     }
 
     /// Advances one step with rotor-frame voltage `v` (V) and electrical speed `omega_e`
@@ -286,14 +290,15 @@ impl Ipmsm {
                 .unwrap_or_else(|| Discretization::new(&self.params, omega_e, self.dt));
             self.disc_omega = omega_e;
         }
-        let t0 = self.torque();
+        let t0 = self.torque;
         let u = [v.d, v.q - omega_e * self.params.phi_m];
         let (f, g, x) = (&self.disc.phi, &self.disc.gamma, self.i);
         self.i = Dq {
             d: f[0][0] * x.d + f[0][1] * x.q + g[0][0] * u[0] + g[0][1] * u[1],
             q: f[1][0] * x.d + f[1][1] * x.q + g[1][0] * u[0] + g[1][1] * u[1],
         };
-        0.5 * (t0 + self.torque())
+        self.torque = self.params.torque(self.i);
+        0.5 * (t0 + self.torque)
     }
 }
 
