@@ -59,20 +59,32 @@ fn run_with(
         let s = bench.step(t, i, 150.0, f);
         d.step_motor(FL, &s);
         if k % 20 == 19 {
-            let want = h.is_some_and(|(a, b)| (a..b).contains(&t));
-            let mut ch = Vec::new();
-            if want && !h_on {
-                ch.push(EventChange::Began(high(t)));
-            } else if !want && h_on {
-                let mut e = high(t);
-                e.cleared_at = Some(t);
-                ch.push(EventChange::Ended(e));
-            }
-            h_on = want;
+            let ch = high_level_changes(t, h, &mut h_on, &high);
             all.extend(d.apply_high_level(t, ch.iter()).changes.iter().copied());
         }
     }
     all
+}
+
+/// The high-level changes at time `t` for the event `high` confirmed in `h` (s), given
+/// whether it was on (`h_on`, updated).
+fn high_level_changes(
+    t: f64,
+    h: Option<(f64, f64)>,
+    h_on: &mut bool,
+    high: &impl Fn(f64) -> Event<HighLevelFault>,
+) -> Vec<EventChange<HighLevelFault>> {
+    let want = h.is_some_and(|(a, b)| (a..b).contains(&t));
+    let mut ch = Vec::new();
+    if want && !*h_on {
+        ch.push(EventChange::Began(high(t)));
+    } else if !want && *h_on {
+        let mut e = high(t);
+        e.cleared_at = Some(t);
+        ch.push(EventChange::Ended(e));
+    }
+    *h_on = want;
+    ch
 }
 
 fn began(c: &[EventChange<DiagnosedFault>]) -> Vec<(FaultTarget, bool, f64)> {
@@ -350,20 +362,7 @@ fn a_low_level_run_elsewhere_and_integrated_gives_the_decisions_of_step_motor() 
                 integrated_steps += 1;
             }
             if k % 20 == 19 {
-                let want = h.is_some_and(|(a, b)| (a..b).contains(&t));
-                let mut ch = Vec::new();
-                if want != h_on {
-                    let mut e = h_event(t);
-                    if !want {
-                        e.cleared_at = Some(t);
-                    }
-                    ch.push(if want {
-                        EventChange::Began(e)
-                    } else {
-                        EventChange::Ended(e)
-                    });
-                }
-                h_on = want;
+                let ch = high_level_changes(t, h, &mut h_on, &h_event);
                 a.extend(whole.apply_high_level(t, ch.iter()).changes.iter().copied());
                 b.extend(split.apply_high_level(t, ch.iter()).changes.iter().copied());
             }
