@@ -219,13 +219,8 @@ impl Diagnoser {
 
     /// The low-level diagnoser of `motor` ([`MotorId::Bench`] on the bench).
     pub fn low_level(&self, motor: MotorId) -> &LowLevelDiagnoser {
-        let [a, b, c, d] = &self.low;
-        match motor.index() {
-            0 => a,
-            1 => b,
-            2 => c,
-            _ => d,
-        }
+        // `min(3)`: the bench motor (index 4) uses slot 3, and the index needs no bounds check.
+        &self.low[motor.index().min(3)]
     }
 
     fn push(&mut self, c: EventChange<DiagnosedFault>) {
@@ -239,13 +234,7 @@ impl Diagnoser {
         let w = motor.index().min(3);
         let bench = self.high.is_none();
         let h_w = self.h_event.get(w).is_some_and(Option::is_some);
-        let [a, b, c, d] = &mut self.low;
-        let low = match w {
-            0 => a,
-            1 => b,
-            2 => c,
-            _ => d,
-        };
+        let low = &mut self.low[w];
         low.set_tolerable(bench || !h_w);
         let out = low.step(s);
         // The changes are copied (to release the borrow) only in the rare step that has some.
@@ -253,7 +242,7 @@ impl Diagnoser {
             let changes = out.changes;
             self.integrate_low_level(motor, s.t, &changes);
         }
-        self.low_level(motor).output()
+        self.low[w].output()
     }
 
     /// The split form of [`Self::step_motor`], for a caller that runs `motor`'s low level

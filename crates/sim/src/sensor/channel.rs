@@ -76,6 +76,12 @@ impl Channel {
         }
     }
 
+    /// Whether any fault acts on this channel (at some time).
+    #[inline(always)]
+    pub fn has_faults(&self) -> bool {
+        !self.faults.is_empty()
+    }
+
     /// Applies this channel's faults at time `t` to an already measured value.
     #[inline(always)]
     pub fn fault(&mut self, t: f64, measured: f64) -> f64 {

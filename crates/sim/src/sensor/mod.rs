@@ -303,7 +303,12 @@ impl MotorSensors {
         MotorReading {
             ia: self.ia.measure(t, ia),
             ib: self.ib.measure(t, ib),
-            theta: wrap_2pi(self.theta.fault(t, theta)),
+            // A fault (offset, drift...) may leave [0, 2π) again; without one it is wrapped.
+            theta: if self.theta.has_faults() {
+                wrap_2pi(self.theta.fault(t, theta))
+            } else {
+                theta
+            },
             omega_r: self.omega.measure(t, omega_mech),
         }
     }
