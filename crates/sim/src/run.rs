@@ -226,7 +226,9 @@ fn run_vehicle(
             }
         }
         let omega_true = plant.state().omega;
-        for (i, w) in Wheel::ALL.iter().enumerate() {
+        // All four drives first, then the observer for each: the drives do not depend on one
+        // another or on the observer, so the processor can overlap their dependency chains.
+        let motor: [(MotorSample, MotorTrace); 4] = core::array::from_fn(|i| {
             let drive = &mut drives[i];
             let (ia, ib) = drive.phase_currents();
             let theta_e = drive.theta_e();
@@ -242,26 +244,27 @@ fn run_vehicle(
             };
             let out = drive.step(&meas, omega_true[i]);
             torque_sum[i] += out.shaft_torque;
-            let sample = MotorSample {
-                t,
-                ia: reading.ia,
-                ib: reading.ib,
-                theta: reading.theta,
-                omega_r: reading.omega_r,
-                vd: out.vd,
-                vq: out.vq,
-            };
-            let trace = MotorTrace {
-                ia,
-                ib,
-                theta_e,
-                omega_mech: omega_true[i],
-                drive: out,
-            };
-            if observer
-                .motor(MotorId::Wheel(*w), &sample, &trace)
-                .is_break()
-            {
+            (
+                MotorSample {
+                    t,
+                    ia: reading.ia,
+                    ib: reading.ib,
+                    theta: reading.theta,
+                    omega_r: reading.omega_r,
+                    vd: out.vd,
+                    vq: out.vq,
+                },
+                MotorTrace {
+                    ia,
+                    ib,
+                    theta_e,
+                    omega_mech: omega_true[i],
+                    drive: out,
+                },
+            )
+        });
+        for (w, (sample, trace)) in Wheel::ALL.iter().zip(&motor) {
+            if observer.motor(MotorId::Wheel(*w), sample, trace).is_break() {
                 stopped = true;
             }
         }
