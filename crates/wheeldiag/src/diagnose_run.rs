@@ -21,7 +21,7 @@ use wheeldiag_sim::drive::MotorParams;
 use wheeldiag_sim::scenario::Override;
 
 /// High-level residual trace columns (vehicle rate).
-pub const RESIDUAL_TRACE: [&str; 51] = [
+pub const RESIDUAL_TRACE: [&str; 52] = [
     "t",
     "r1",
     "r2",
@@ -73,6 +73,7 @@ pub const RESIDUAL_TRACE: [&str; 51] = [
     "flag_rr",
     "speed_ok",
     "valid",
+    "mass_est",
 ];
 
 /// Low-level residual trace columns (motor rate, decimated for vehicle runs).
@@ -359,7 +360,7 @@ impl DiagnosisRun {
             Isolation::Isolated { column, .. } => f64::from(column) + 1.0,
             Isolation::Unknown { .. } => -1.0,
         };
-        let mut row = [0.0f64; 51];
+        let mut row = [0.0f64; 52];
         row[0] = o.t;
         row[1..13].copy_from_slice(&v.r);
         row[13..25].copy_from_slice(&o.thresholds);
@@ -379,6 +380,7 @@ impl DiagnosisRun {
         }
         row[49] = f64::from(u8::from(v.speed_ok));
         row[50] = f64::from(o.valid);
+        row[51] = v.mass;
         trace.push(&row)
     }
 

@@ -19,6 +19,7 @@
 //! | `ax.offset_tc`, `ax.offset_max` | accelerometer offset compensation of `k_x` and the loads (r6's straight-ahead mean) | s, m/s² | 1.0, 0.2 | the 0.05 m/s² offset (1σ) is 20 % of `a_x` at throttle 0.2 and moved r1-r4 by ~6 rad/s² through `k_x`; 0.2 = 4σ, the paper's +g fault is never learnt |
 //! | `kx.tc` | memory of the online `k_x` (eq. 13, instrumental variable `sign φ`) | s | 0.3 | long enough to average the slip noise (k_x within 2 % of the plant's), short enough to forget a wheel-speed fault within ~0.5 s |
 //! | `kx.calibration_tc` | memory of the calibrated `k_x` of r9-r12 (`residual::kx_calibration`): running mean of the online `k_x`, then exponential; held while a residual is over threshold | s | 3.0 | 0 gives eq. (25)'s nominal `k_x`; with it, a 7 % payload and 17 % more rolling resistance put r9-r12 at their thresholds on a 110 km/h cruise; a fault is seen within the debounce, far faster |
+//! | `mass.tc`, `mass.min_excitation`, `mass.prior`, `mass.max` | online vehicle mass of the loads and the `k_x` regression (`residual::mass`): forgetting time constant in updated time, smallest `|a_x + g f_r|` that updates, weight of the nominal as seconds at 1 m/s², clamp around the nominal | s, m/s², s, - | 20, 0.15, 0.2, 0.25 | `mass.tc = 0` gives the paper's fixed mass; a ±10 % mass gave more than half the broad campaign's false alarms (207 against 86 with the mass exact; 129 with the fit); held while residuals are over threshold in any pattern but the four wheels alike |
 //! | `kx.hold_time` | `k_x` held this long after r6 fired | s | 0 | off: Table 2's `a_x` column reaches r1-r4 through `k_x` |
 //! | `kx.min_excitation` | `k_x` is updated while the eq. 13 divisor exceeds this × m g | 1 | 0.02 | |
 //! | `kx.min`, `kx.max` | clamp of `k_x` | 1 | 0.2, 1.5 | |
@@ -48,7 +49,7 @@
 //! `ΣT/(r m)`): 0.5, 0.15, 0.5, 1.0; r7 (m/s², input `v² δ/l`): 0.3, 0.2, 1.0, 0.8; r8 (m/s,
 //! input `ΣT/(r m)`, gains in s): 0.2, 0.1, 0.1, 0.3 (unchanged: max 0.15-0.5 of threshold).
 
-use super::error::{ConfigError, non_negative, positive, switch};
+use super::error::{ConfigError, fraction, non_negative, positive, switch};
 use crate::residual::kx::KxSettings;
 use crate::residual::radius::RadiusSettings;
 use crate::residual::yaw_offset::YawOffsetSettings;
@@ -139,6 +140,12 @@ impl Default for HighLevelConfig {
                     max: 0.02,
                     hold_time: 1.0,
                 },
+                mass: crate::residual::mass::MassSettings {
+                    tc: 20.0,
+                    min_excitation: 0.15,
+                    prior: 0.2,
+                    max: 0.25,
+                },
                 straight_steer: 0.001,
                 straight_holdoff: 1.0,
             },
@@ -201,6 +208,10 @@ impl HighLevelConfig {
             "radius.offset_tc" => r.radius.tc = non_negative(name, value)?,
             "radius.offset_max" => r.radius.max = non_negative(name, value)?,
             "radius.hold_time" => r.radius.hold_time = non_negative(name, value)?,
+            "mass.tc" => r.mass.tc = non_negative(name, value)?,
+            "mass.min_excitation" => r.mass.min_excitation = non_negative(name, value)?,
+            "mass.prior" => r.mass.prior = positive(name, value)?,
+            "mass.max" => r.mass.max = fraction(name, value)?,
             "kx.hold_time" => r.kx.hold_time = non_negative(name, value)?,
             "kx.tc" => r.kx.tc = positive(name, value)?,
             "kx.calibration_tc" => r.kx.calibration_tc = non_negative(name, value)?,
@@ -298,6 +309,15 @@ mod tests {
         assert_eq!(e.kind(), ConfigErrorKind::InvalidValue);
         assert!(c.set("filter.tc", -1.0).is_err());
         assert!(c.set("threshold.r1.c0", f64::NAN).is_err());
+        // A relative mass bound of 100 % or more would let the loads vanish.
+        let e = c.set("mass.max", 1.0).unwrap_err();
+        assert_eq!(
+            (e.kind(), e.key()),
+            (ConfigErrorKind::InvalidValue, "mass.max")
+        );
+        c.set("mass.max", 0.3).unwrap();
+        assert_eq!(c.residual.mass.max, 0.3);
+        assert!(c.set("mass.prior", 0.0).is_err());
         c.set("kx.min", 5.0).unwrap();
         assert_eq!(c.validate().unwrap_err().key(), "kx.min");
     }

@@ -123,6 +123,18 @@ pub(crate) fn non_negative(key: &str, value: f64) -> Result<f64, ConfigError> {
     }
 }
 
+/// Checks that `value` is finite and in `[0, 0.9]` (a relative deviation).
+pub(crate) fn fraction(key: &str, value: f64) -> Result<f64, ConfigError> {
+    if value.is_finite() && (0.0..=0.9).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            "must be finite and within [0, 0.9]",
+        ))
+    }
+}
+
 /// Reads a switch: exactly `0` or `1`.
 pub(crate) fn switch(key: &str, value: f64) -> Result<bool, ConfigError> {
     if value == 0.0 {

@@ -242,6 +242,62 @@ fn calibrated_kx_takes_the_tire_model_error_out_of_r9_r12() {
 }
 
 #[test]
+fn online_mass_takes_a_payload_out_of_the_wheel_residuals() {
+    // The plant carries 12 % more than the model (payload: mass and sprung mass alike) and
+    // accelerates at about 1 m/s². With the model's mass the loads, hence the rolling
+    // resistance and eq. (11)'s force balance, are 12 % off in every wheel; the online mass
+    // fit (eq. 9 summed against eq. 1) finds the plant's mass and takes that bias out.
+    let model = VehicleModelParams::default();
+    let plant_p = VehicleModelParams {
+        mass: 1.12 * model.mass,
+        sprung_mass: 1.12 * model.sprung_mass,
+        ..model
+    };
+    let run = |mass_tc: f64| {
+        let mut cfg = HighLevelConfig::default();
+        cfg.set("radius.offset_tc", 0.0).unwrap();
+        cfg.set("kx.calibration_tc", 0.0).unwrap();
+        cfg.set("mass.tc", mass_tc).unwrap();
+        let mut d = HighLevelDiagnoser::new(model, cfg, DT).unwrap();
+        let mut plant = StraightPlant::new(plant_p, model.k_x, 12.0);
+        let mut last = None;
+        for k in 0..5000 {
+            let s = plant.advance(k as f64 * DT, [180.0; 4], [180.0; 4]);
+            last = Some(*d.step(&s));
+        }
+        (last.unwrap(), plant.ax)
+    };
+    let (fixed, ax) = run(0.0);
+    let (learnt, _) = run(20.0);
+    assert!(ax > 0.8, "excitation {ax} m/s²");
+    assert_eq!(fixed.values.mass, model.mass);
+    let m = learnt.values.mass;
+    assert!(
+        (m / plant_p.mass - 1.0).abs() < 0.02,
+        "{m} kg vs {}",
+        plant_p.mass
+    );
+    let worst = |o: &HighLevelOutput| {
+        [0, 1, 2, 3, 8, 9, 10, 11]
+            .iter()
+            .map(|&j| o.values.r[j].abs())
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        worst(&fixed) > 1.0,
+        "the payload must bias r1-r4: {}",
+        worst(&fixed)
+    );
+    assert!(
+        worst(&learnt) < 0.25 * worst(&fixed),
+        "{} with the online mass against {} without",
+        worst(&learnt),
+        worst(&fixed)
+    );
+    assert!(learnt.thresholds[0] > 0.0 && worst(&learnt) < learnt.thresholds[0]);
+}
+
+#[test]
 fn drive_friction_is_taken_off_the_commanded_torque() {
     // The plant's drives deliver T_m − F ω (F = 0.05 N m s/rad, 2.5 N m at 50 rad/s): the
     // model that knows F keeps r1-r4 and r9-r12 at zero; without it they read F ω / I_ω.
@@ -254,6 +310,9 @@ fn drive_friction_is_taken_off_the_commanded_torque() {
         let mut cfg = HighLevelConfig::default();
         cfg.set("radius.offset_tc", 0.0).unwrap();
         cfg.set("kx.calibration_tc", 0.0).unwrap();
+        // The online mass would take a common torque loss for a heavier car (an effective
+        // mass); off, so that the residuals show the friction itself.
+        cfg.set("mass.tc", 0.0).unwrap();
         let mut d = HighLevelDiagnoser::new(p, cfg, DT).unwrap();
         let mut plant = StraightPlant::new(VehicleModelParams::default(), 1.0, 15.0);
         let mut omega = [15.0 / p.r_eff; 4];

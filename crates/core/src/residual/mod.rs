@@ -14,6 +14,7 @@ pub mod inputs;
 pub mod kx;
 pub mod kx_calibration;
 pub mod lateral;
+pub mod mass;
 pub mod radius;
 pub mod wheel;
 pub mod yaw_offset;
@@ -26,6 +27,7 @@ use crate::vehicle::wheel::ROLLING_FADE_SPEED;
 use inputs::{ConditionedInputs, channel as ch};
 use kx::{KxEstimator, KxSettings};
 use kx_calibration::KxCalibration;
+use mass::{MassEstimator, MassSettings};
 use radius::{RadiusSettings, RollingRadius};
 use yaw_offset::{YawOffset, YawOffsetSettings};
 
@@ -139,6 +141,8 @@ pub struct ResidualSettings {
     pub ax_offset: YawOffsetSettings,
     /// Rolling-radius calibration of the slips ([`radius`]).
     pub radius: RadiusSettings,
+    /// Online vehicle mass of the loads and the `k_x` regression ([`mass`]).
+    pub mass: MassSettings,
     /// Largest steering angle at which the offsets are learnt, rad.
     pub straight_steer: f64,
     /// Time of straight-ahead steering before the offsets are learnt, s.
@@ -174,8 +178,10 @@ pub struct ResidualValues {
     pub fx: [f64; 4],
     /// Longitudinal forces with the known `k_x` of eq. (25) (calibrated, `kx_calibration`), N.
     pub fx_nominal: [f64; 4],
-    /// Vertical loads (eq. 8), N.
+    /// Vertical loads (eq. 8, scaled by the online mass), N.
     pub fz: [f64; 4],
+    /// Online vehicle mass of the loads ([`mass`]), kg.
+    pub mass: f64,
     /// Bicycle-model lateral speed (eq. 20), m/s.
     pub vy_est: f64,
     /// Bicycle-model yaw rate (eq. 20), rad/s.
@@ -260,6 +266,8 @@ pub struct ResidualGenerator {
     radius: RollingRadius,
     /// The calibrated `k_x` of r9-r12.
     kx_cal: KxCalibration,
+    /// The online mass of the loads and the `k_x` regression.
+    mass: MassEstimator,
     /// `LP{v_c}`: the wheel-frame speeds through the input filter's low-pass.
     vc_filter: crate::math::filter::LowPassBank<4>,
     /// r6 of the previous step, m/s².
@@ -293,6 +301,7 @@ impl ResidualGenerator {
                 dt,
                 holdoff_samples(s.radius.hold_time, dt),
             ),
+            mass: MassEstimator::new(&s.mass, p.mass, dt, holdoff_samples(s.radius.hold_time, dt)),
             vc_filter: crate::math::filter::LowPassBank::new(dt, s.filter_tc),
             last_r6: 0.0,
             kx_hold: 0,
@@ -326,6 +335,16 @@ impl ResidualGenerator {
         if hold {
             self.radius.hold(0b1111);
             self.kx_cal.hold();
+        }
+    }
+
+    /// Holds the online mass fit for the rolling-radius hold time from now when residuals are
+    /// over threshold (`over`, bit `n−1` for `r_n`, with their values `r`) in any pattern but
+    /// a mass error's ([`mass::common_mode`]).
+    #[inline]
+    pub fn hold_mass(&mut self, over: u16, r: &[f64; COUNT]) {
+        if over != 0 && !mass::common_mode(over, r) {
+            self.mass.hold();
         }
     }
 
@@ -389,7 +408,9 @@ impl ResidualGenerator {
         let ax_ok = yaw_ok && x.valid & ch::AX != 0;
         let ax_offset = self.ax_offset.update(self.last_r6, 0.0, ax_ok);
         let ax = f.ax - ax_offset;
-        let fz = d.loads.loads(ax, f.ay);
+        // Eq. (8) scales with the mass (static loads, pitch and roll transfer alike).
+        let rho = self.mass.ratio();
+        let fz = d.loads.loads(ax, f.ay).map(|z| rho * z);
         // ε_x per wheel with the tire's load sensitivity (`model.eps_x_load`); the factor
         // kept within [0.2, 2] whatever load a faulty accelerometer implies.
         let eps =
@@ -403,12 +424,14 @@ impl ResidualGenerator {
         // Eq. (1) with the ERRATA sign: the front lateral force (quasi-static share of the
         // axle, `m a_y l_r / l`) pulls back by `F_yf sin δ`. Section 2.5 assumes the
         // longitudinal force larger than the lateral one: k_x is held otherwise.
-        let lateral = 2.0 * d.front_lateral * f.ay;
-        let y =
-            p.mass * ax + p.aero_drag * f.vx * libm::fabs(f.vx) + lateral * libm::sin(wheel_steer);
+        let mass = self.mass.value();
+        let lateral = 2.0 * rho * d.front_lateral * f.ay;
+        let aero = p.aero_drag * f.vx * libm::fabs(f.vx);
+        let lateral_drag = lateral * libm::sin(wheel_steer);
+        let y = mass * ax + aero + lateral_drag;
         // The lateral force by the bicycle model (`m ψ̇_est v_x`), not by the a_y sensor, so
         // that an accelerometer fault does not hold k_x.
-        let longitudinal = libm::fabs(y) > libm::fabs(p.mass * self.last_yaw_est * f.vx);
+        let longitudinal = libm::fabs(y) > libm::fabs(mass * self.last_yaw_est * f.vx);
         let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && self.kx_hold == 0;
         self.kx_hold = self.kx_hold.saturating_sub(1);
         let kx = self.kx.update(y, phi, kx_inputs);
@@ -452,6 +475,23 @@ impl ResidualGenerator {
                 f64::INFINITY
             };
         }
+        // The mass fit ([`mass`]): the wheels' total contact force from their own torque
+        // balance against the body's `m (a_x + g f_r)`; the fade factor of the rolling
+        // resistance as the wheels' mean.
+        let mut driving = 0.0;
+        let mut fade = 0.0;
+        for ((tq, w), wd) in f.torque.iter().zip(&f.omega).zip(&f.omega_dot) {
+            driving += tq - p.drive_friction * w - p.i_w * wd;
+            fade += 0.25 * (w * (1.0 / ROLLING_FADE_SPEED)).clamp(-1.0, 1.0);
+        }
+        let mass_y = driving * d.inv_r_eff - aero - lateral_drag;
+        let mass_phi = ax + p.g * (p.f_roll + p.f_roll_speed * libm::fabs(f.vx)) * fade;
+        self.mass.update(
+            mass_y,
+            mass_phi,
+            usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal,
+        );
+
         let mut radius_ok = 0u8;
         if yaw_ok && slip_ok && usable & WHEEL_COMMON == WHEEL_COMMON {
             for i in 0..4 {
@@ -511,6 +551,7 @@ impl ResidualGenerator {
         out.fx = fx;
         out.fx_nominal = fx_nom;
         out.fz = fz;
+        out.mass = self.mass.value();
         out.vy_est = lat.vy_est;
         out.yaw_rate_est = lat.yaw_rate_est;
         self.last_yaw_est = lat.yaw_rate_est;
