@@ -26,12 +26,17 @@
 //! (r1-r4, r9-r12), are added by [`ThresholdConstants::threshold_with`]:
 //!
 //! ```text
-//! + cv_j / max(v_x, v_gate) + cl_j · LP_T3{ | HP_T2{ v_x² δ / l } | }
+//! + cv_j / max(v_x, v_gate) + cl_j · LP_T3{ | HP_T2{ v_x² δ / l } | } + cy_j · LP_T3{ |v_x δ / l| }
 //! ```
 //!
 //! - `cv` (residual unit · m/s): a speed error `e_v` (noise, quantisation, the yaw-rate term of
 //!   eq. 6) is a slip error `e_v / v_x`, which the slip stiffness turns into a force error, so
 //!   this part of the residual's deviation grows as `1 / v_x`;
+//! - `cy` (residual unit per rad/s, the term `cy · LP_T3{|v_x δ / l|}`): the front wheels'
+//!   angle to the body, which the slips take from the steady axle balances of `ψ̇` and `a_y`,
+//!   carries the gyro's noise `σ_ψ̇` as `l σ_ψ̇ / v_x`, and a wheel-angle error `e_δ` is a slip
+//!   error `α_f e_δ`; with `α_f ∝ a_y = v_x ψ̇` the product grows with the yaw rate alone
+//!   (`m l_r ψ̇ σ_ψ̇ / C_f`), whatever the speed, and only on the front wheels;
 //! - `cl` (residual unit per m/s²): steering transients (roll and load-transfer dynamics, tire
 //!   relaxation and combined slip, none of them in eqs. 4 and 8) scale with the rate of change
 //!   of the kinematic lateral acceleration.
@@ -55,6 +60,8 @@ pub struct ThresholdConstants {
     pub cv: f64,
     /// Gain cl on the lateral excitation's dynamic part, residual unit per m/s².
     pub cl: f64,
+    /// Gain cy on the smoothed kinematic yaw rate `LP{|v_x δ / l|}`, residual unit per rad/s.
+    pub cy: f64,
 }
 
 /// The two filtered magnitudes of one exciting input.
@@ -205,15 +212,23 @@ impl ThresholdConstants {
         }
     }
 
-    /// The threshold with the speed and lateral terms of the module formula: `inv_speed` is
-    /// `1 / max(v_x, v_gate)` (1/(m/s)), `lateral` the excitation of `v_x² δ / l`.
+    /// The threshold with the speed, lateral and yaw terms of the module formula: `inv_speed`
+    /// is `1 / max(v_x, v_gate)` (1/(m/s)), `lateral` the excitation of `v_x² δ / l`, `yaw`
+    /// that of `v_x δ / l`.
     #[inline]
-    pub fn threshold_with(&self, e: Excitation, lateral: Excitation, inv_speed: f64) -> f64 {
+    pub fn threshold_with(
+        &self,
+        e: Excitation,
+        lateral: Excitation,
+        yaw: Excitation,
+        inv_speed: f64,
+    ) -> f64 {
         self.c0
             + self.c1 * e.level
             + self.c2 * e.dynamic
             + self.cv * inv_speed
             + self.cl * lateral.dynamic
+            + self.cy * yaw.level
     }
 }
 
@@ -229,7 +244,26 @@ mod tests {
         fixed: 7.0,
         cv: 0.0,
         cl: 0.0,
+        cy: 0.0,
     };
+
+    #[test]
+    fn yaw_term_adds_cy_per_rad_s_of_smoothed_kinematic_yaw_rate() {
+        // A steady turn at 0.4 rad/s: the term is cy times the level, the dynamic part of a
+        // constant input is zero, and without steering it adds nothing.
+        let front = ThresholdConstants { cy: 15.0, ..C };
+        let mut f = ExcitationFilter::new(1e-3, 0.1, 0.2);
+        let mut yaw = Excitation::default();
+        for _ in 0..5000 {
+            yaw = f.update(0.4);
+        }
+        let none = Excitation::default();
+        let base = front.threshold_with(none, none, none, 0.0);
+        assert_eq!(base, 2.0);
+        let turning = front.threshold_with(none, none, yaw, 0.0);
+        assert_relative_eq!(turning - base, 15.0 * 0.4, epsilon = 1e-6);
+        assert_relative_eq!(C.threshold_with(none, none, yaw, 0.0), 2.0);
+    }
 
     #[test]
     fn constant_part_at_rest_and_fixed_mode() {

@@ -31,6 +31,7 @@
 //! | `threshold.rN.c2` | dynamic gain T1/T2 | r_N unit / input unit | | |
 //! | `threshold.rN.cv` | speed term: `cv / max(v_x, gate.slip_speed)` | r_N unit · m/s | | |
 //! | `threshold.rN.cl` | gain on the high-passed kinematic lateral acceleration | r_N unit / (m/s²) | | |
+//! | `threshold.rN.cy` | gain on the smoothed kinematic yaw rate `v_x δ / l` | r_N unit / (rad/s) | | |
 //! | `threshold.rN.fixed` | r_N's threshold in fixed mode | r_N unit | | |
 //! | `debounce.fail_time` | evidence needed to raise an event | s | 0.2 | the fast residuals (r5-r8, direct sensor comparisons) fire 0.1-0.2 s before the filtered wheel residuals: an a_x fault first raises r6 alone, which matched the steering column |
 //! | `debounce.heal_time` | absence of evidence needed to clear it | s | 0.3 | |
@@ -38,7 +39,9 @@
 //!
 //! `threshold.rA-rB.X` sets X for r_A..r_B at once (e.g. `threshold.r1-r4.c0`). The exciting
 //! inputs are those of [`crate::residual::excitation`]. Threshold defaults: r1-r4 and r9-r12
-//! (rad/s², input `T_m/I_ω`): c0 2, c1 0.05, c2 0.5, cv 30, cl 1.0, fixed 10: the residual noise
+//! (rad/s², input `T_m/I_ω`): c0 2, c1 0.05, c2 0.5, cv 30, cl 1.0, fixed 10, and for the front
+//! wheels' r1, r2, r9, r10 cy 15 (the wheel angle's error in the slips; broad campaign: false
+//! alarms 129 -> 98 for 0.8 points of detection, on seed 11 69 -> 59 for 0.5): the residual noise
 //! scales as `1/v_x` (slip = speed error / speed), ~2 rad/s² rms at 5.6 m/s, so `cv / v` =
 //! 5.4 rad/s² there plus c0 covers 3.5 σ; c1 covers a 5 % slope error of the tire fit (the
 //! Magic Formula's `K_x/F_z` changes by ~3 % over the wheel loads); cl covers steering
@@ -98,6 +101,7 @@ const fn th(c0: f64, c1: f64, c2: f64, fixed: f64) -> ThresholdConstants {
         fixed,
         cv: 0.0,
         cl: 0.0,
+        cy: 0.0,
     }
 }
 
@@ -108,6 +112,11 @@ impl Default for HighLevelConfig {
             cl: 1.0,
             ..th(2.0, 0.05, 0.5, 10.0)
         };
+        // The front wheels' slips carry the error of their angle to the body (`cy`, see
+        // `threshold`): `m l_r σ_ψ̇ / C_f` = 1.1e-4 of slip per rad/s of yaw rate with the
+        // filtered gyro noise (0.003 rad/s), 2.8 rad/s² per rad/s on r1, r2; 15 covers 3σ of it
+        // (8.5) and a cornering-stiffness error of the same order.
+        let front = ThresholdConstants { cy: 15.0, ..wheel };
         HighLevelConfig {
             residual: ResidualSettings {
                 filter_tc: 0.2,
@@ -155,16 +164,16 @@ impl Default for HighLevelConfig {
             threshold_t_hp: 0.1,
             threshold_t_lp: 0.3,
             thresholds: [
-                wheel,
-                wheel,
+                front,
+                front,
                 wheel,
                 wheel,
                 th(0.02, 0.2, 1.0, 0.04),
                 th(0.5, 0.15, 0.5, 1.0),
                 th(0.3, 0.2, 1.0, 0.8),
                 th(0.2, 0.1, 0.1, 0.3),
-                wheel,
-                wheel,
+                front,
+                front,
                 wheel,
                 wheel,
             ],
@@ -252,6 +261,7 @@ impl HighLevelConfig {
                 "fixed" => t.fixed = v,
                 "cv" => t.cv = v,
                 "cl" => t.cl = v,
+                "cy" => t.cy = v,
                 _ => return Err(unknown()),
             }
         }

@@ -278,10 +278,11 @@ impl HighLevelDiagnoser {
         } else {
             self.excitation.update(&v.excitation);
             let lateral = self.excitation.get(excitation::LATERAL);
+            let yaw = self.excitation.get(excitation::YAW);
             let inv_speed = v.inv_speed;
             let per_residual = self.thresholds.iter().zip(excitation::OF_RESIDUAL);
             for (th, (c, e)) in out.thresholds.iter_mut().zip(per_residual) {
-                *th = c.threshold_with(self.excitation.get(e), lateral, inv_speed);
+                *th = c.threshold_with(self.excitation.get(e), lateral, yaw, inv_speed);
             }
         }
         let mut over = 0u16;

@@ -7,7 +7,7 @@
 //! target of `L` false alarms per hour shared by the 13 residual groups (r1-r12 and the
 //! low level's r13/r14), each residual may exceed in `m = floor(L H / 13)` runs: its scale is
 //! `k = M · (the (m+1)-th largest run peak)`, i.e. the observed rate with a margin `M` on the
-//! threshold. All constants of a threshold (c0, c1, c2, cv, cl, fixed; the low level's c0, c_r,
+//! threshold. All constants of a threshold (c0, c1, c2, cv, cl, cy, fixed; the low level's c0, c_r,
 //! c_r_learned, c_phi, c_dt, v0, fixed) scale by its `k`, which scales the threshold exactly
 //! (it is linear in them). The debounce time is chosen among candidates: the shortest whose
 //! thresholds (geometric mean of the k) are within 10 % of the longest candidate's, since a
@@ -267,6 +267,7 @@ pub fn scale_thresholds(config: &mut DiagnoserConfig, scale: &[f64; COUNT], low_
         t.c2 *= k;
         t.cv *= k;
         t.cl *= k;
+        t.cy *= k;
         t.fixed *= k;
     }
     let l = &mut config.low;
@@ -311,6 +312,7 @@ impl Calibration {
                 ("c2", t.c2),
                 ("cv", t.cv),
                 ("cl", t.cl),
+                ("cy", t.cy),
                 ("fixed", t.fixed),
             ];
             for (f, v) in fields {
@@ -359,6 +361,10 @@ mod tests {
             level: 1.0,
             dynamic: 4.0,
         };
+        let yaw = Excitation {
+            level: 0.3,
+            dynamic: 0.1,
+        };
         for (j, (a, b)) in base
             .high
             .thresholds
@@ -366,7 +372,10 @@ mod tests {
             .zip(&scaled.high.thresholds)
             .enumerate()
         {
-            let (ta, tb) = (a.threshold_with(e, lat, 0.2), b.threshold_with(e, lat, 0.2));
+            let (ta, tb) = (
+                a.threshold_with(e, lat, yaw, 0.2),
+                b.threshold_with(e, lat, yaw, 0.2),
+            );
             assert!((tb / ta - scale[j]).abs() < 1e-12, "r{}", j + 1);
             assert!((b.fixed / a.fixed - scale[j]).abs() < 1e-12);
         }
