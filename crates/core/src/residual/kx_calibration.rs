@@ -28,8 +28,7 @@ pub struct KxCalibration {
     start: u32,
     /// Weight of one update after the start.
     alpha: f64,
-    held: u32,
-    hold_samples: u32,
+    hold: super::hold::Hold,
 }
 
 impl KxCalibration {
@@ -50,8 +49,7 @@ impl KxCalibration {
             } else {
                 0.0
             },
-            held: 0,
-            hold_samples,
+            hold: super::hold::Hold::new(hold_samples),
         }
     }
 
@@ -64,8 +62,7 @@ impl KxCalibration {
     /// Learns from the online estimate `kx` when it was `observable` (updated) in this step.
     #[inline]
     pub fn update(&mut self, kx: f64, observable: bool) {
-        if self.held > 0 {
-            self.held -= 1;
+        if self.hold.tick() {
             return;
         }
         if self.start == 0 || !observable || !kx.is_finite() {
@@ -82,7 +79,7 @@ impl KxCalibration {
     /// Stops learning for the hold time from now (a residual is over threshold).
     #[inline]
     pub fn hold(&mut self) {
-        self.held = self.hold_samples;
+        self.hold.start();
     }
 }
 

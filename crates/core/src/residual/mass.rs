@@ -80,8 +80,7 @@ pub struct MassEstimator {
     lo: f64,
     hi: f64,
     enabled: bool,
-    held: u32,
-    hold_samples: u32,
+    hold: super::hold::Hold,
 }
 
 impl MassEstimator {
@@ -102,8 +101,7 @@ impl MassEstimator {
             lo: nominal * (1.0 - max),
             hi: nominal * (1.0 + max),
             enabled,
-            held: 0,
-            hold_samples,
+            hold: super::hold::Hold::new(hold_samples),
         }
     }
 
@@ -122,8 +120,7 @@ impl MassEstimator {
     /// Learns `y = m φ` (`y` in N, `φ` in m/s²) when `ok` (inputs usable, above the slip gate).
     #[inline]
     pub fn update(&mut self, y: f64, phi: f64, ok: bool) {
-        if self.held > 0 {
-            self.held -= 1;
+        if self.hold.tick() {
             return;
         }
         let usable = self.enabled
@@ -143,7 +140,7 @@ impl MassEstimator {
     /// Stops learning for the hold time from now (a residual is over threshold).
     #[inline]
     pub fn hold(&mut self) {
-        self.held = self.hold_samples;
+        self.hold.start();
     }
 }
 

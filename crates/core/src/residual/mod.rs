@@ -10,6 +10,7 @@
 //! filters run on held inputs) but must count neither as over nor as below its threshold.
 
 pub mod gps;
+pub mod hold;
 pub mod inputs;
 pub mod kx;
 pub mod kx_calibration;
@@ -24,6 +25,7 @@ use crate::vehicle::VehicleModelParams;
 use crate::vehicle::load::LoadTransfer;
 use crate::vehicle::slip::{longitudinal_slips, wheel_frame_speeds};
 use crate::vehicle::wheel::ROLLING_FADE_SPEED;
+use hold::Hold;
 use inputs::{ConditionedInputs, channel as ch};
 use kx::{KxEstimator, KxSettings};
 use kx_calibration::KxCalibration;
@@ -272,10 +274,8 @@ pub struct ResidualGenerator {
     vc_filter: crate::math::filter::LowPassBank<4>,
     /// r6 of the previous step, m/s².
     last_r6: f64,
-    /// Steps for which the online `k_x` is still held (see [`ResidualGenerator::hold_kx`]).
-    kx_hold: u32,
-    /// The hold time in steps.
-    kx_hold_samples: u32,
+    /// The hold of the online `k_x` (see [`ResidualGenerator::hold_kx`]).
+    kx_hold: Hold,
     /// Consecutive samples with straight-ahead steering.
     straight_for: u32,
     /// Samples of straight-ahead steering before the offsets are learnt.
@@ -304,8 +304,7 @@ impl ResidualGenerator {
             mass: MassEstimator::new(&s.mass, p.mass, dt, holdoff_samples(s.radius.hold_time, dt)),
             vc_filter: crate::math::filter::LowPassBank::new(dt, s.filter_tc),
             last_r6: 0.0,
-            kx_hold: 0,
-            kx_hold_samples: holdoff_samples(s.kx.hold_time, dt),
+            kx_hold: Hold::new(holdoff_samples(s.kx.hold_time, dt)),
             straight_holdoff: holdoff_samples(s.straight_holdoff, dt),
             // A run counts as having started straight, but the first half of the hold-off
             // is waited for all the same: the filters' start-up transient is not an offset.
@@ -323,7 +322,7 @@ impl ResidualGenerator {
     #[inline]
     pub fn hold_kx(&mut self, hold: bool) {
         if hold {
-            self.kx_hold = self.kx_hold_samples;
+            self.kx_hold.start();
         }
     }
 
@@ -432,8 +431,8 @@ impl ResidualGenerator {
         // The lateral force by the bicycle model (`m ψ̇_est v_x`), not by the a_y sensor, so
         // that an accelerometer fault does not hold k_x.
         let longitudinal = libm::fabs(y) > libm::fabs(mass * self.last_yaw_est * f.vx);
-        let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && self.kx_hold == 0;
-        self.kx_hold = self.kx_hold.saturating_sub(1);
+        let kx_held = self.kx_hold.tick();
+        let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && !kx_held;
         let kx = self.kx.update(y, phi, kx_inputs);
         self.kx_cal.update(kx, self.kx.observable());
         let kx_known = self.kx_cal.value();

@@ -54,8 +54,7 @@ const FREE_ROLLING_U: f64 = 0.03;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RollingRadius {
     wheels: [YawOffset; 4],
-    hold: [u32; 4],
-    hold_samples: u32,
+    hold: [super::hold::Hold; 4],
 }
 
 impl RollingRadius {
@@ -73,8 +72,7 @@ impl RollingRadius {
         .without_running_mean();
         RollingRadius {
             wheels: [e; 4],
-            hold: [0; 4],
-            hold_samples,
+            hold: [super::hold::Hold::new(hold_samples); 4],
         }
     }
 
@@ -83,7 +81,7 @@ impl RollingRadius {
     pub fn hold(&mut self, wheels: u8) {
         for (i, h) in self.hold.iter_mut().enumerate() {
             if wheels & (1 << i) != 0 {
-                *h = self.hold_samples;
+                h.start();
             }
         }
     }
@@ -102,8 +100,8 @@ impl RollingRadius {
     pub fn update(&mut self, kappa: &[f64; 4], u: &[f64; 4], inv_eps_x: f64, ok: u8) {
         let wheels = self.wheels.iter_mut().zip(&mut self.hold).zip(kappa).zip(u);
         for (i, (((e, h), k), u)) in wheels.enumerate() {
-            let learn = ok & (1 << i) != 0 && *h == 0 && libm::fabs(*u) <= FREE_ROLLING_U;
-            *h = h.saturating_sub(1);
+            let held = h.tick();
+            let learn = ok & (1 << i) != 0 && !held && libm::fabs(*u) <= FREE_ROLLING_U;
             if learn {
                 let expected = (u + u * u * u * (1.0 / 3.0)) * inv_eps_x;
                 e.update(*k, expected, true);
