@@ -262,7 +262,8 @@ impl HighLevelDiagnoser {
         // leave r1-r4 wrong long after the fault (they see it through the loads anyway).
         self.residuals.hold_kx(self.out.over & bit(6) != 0);
         self.residuals.hold_radius(self.out.over != 0);
-        self.residuals.hold_mass(self.out.over, &self.out.values.r);
+        self.residuals
+            .hold_mass(self.out.over, &self.out.values.r, &self.out.thresholds);
         let out = &mut self.out;
         out.t = s.t;
         out.valid = x.valid;

@@ -31,22 +31,37 @@
 //! held while any residual is over threshold (and for `radius.hold_time` after, like the
 //! calibrated `k_x`): a torque fault on one wheel is a quarter of `y`'s torque, which the
 //! debounce sees long before the slow fit would move. The one pattern that does not hold it
-//! is the mass error's own ([`common_mode`]): all four wheels' residuals over with one sign
-//! and the vehicle-level r5-r8 quiet; a 12 % payload at 1 m/s² is 1.3 times the threshold of
+//! is the mass error's own ([`common_mode`]): the four wheels' residuals alike and the
+//! vehicle-level r5-r8 quiet; a 12 % payload at 1 m/s² is 1.3 times the threshold of
 //! r1-r4, and a fit held by it would never learn. The commanded torque stands in for the
 //! delivered one, so `m̂` absorbs a torque-constant error common to the four drives as well
 //! (an effective mass), which is what the wheel residuals need. `mass.tc = 0` gives the
 //! paper's fixed model mass.
 
-/// Whether the residuals over threshold (`over`, bit `n−1` for `r_n`) are the pattern a mass
-/// error leaves: every wheel's r1-r4 or r9-r12 over, with one sign on r1-r4, and none of the
-/// vehicle-level r5-r8. The fit keeps learning then (it is what removes the pattern); any other
-/// pattern holds it, a single wheel's fault first of all.
-pub fn common_mode(over: u16, r: &[f64; super::COUNT]) -> bool {
-    let wheels = over & (super::R1_R4 | super::R9_R12);
-    let per_wheel = (wheels | (wheels >> 8)) & 0b1111;
-    let same_sign = r[..4].iter().all(|x| *x > 0.0) || r[..4].iter().all(|x| *x < 0.0);
-    over != 0 && over == wheels && per_wheel == 0b1111 && same_sign
+/// Share of its threshold by which one wheel's residual may differ from the mean of the four
+/// (in r1-r4 and in r9-r12) for the residuals to count as alike ([`common_mode`]).
+pub const ALIKE: f64 = 0.75;
+
+/// Whether the residuals (values `r`, thresholds `th`, bit `n−1` of `over` set for `r_n` over
+/// its threshold) are the pattern a mass error leaves: none of the vehicle-level r5-r8 over,
+/// and the four wheels alike, each wheel's r1-r4 and r9-r12 within [`ALIKE`] of its threshold
+/// of the four wheels' mean, however many of them are over. The fit keeps learning then (it is
+/// what removes the pattern); any other pattern holds it. A fault of one wheel (torque, or
+/// its speed sensor in r9-r12) that is over its threshold differs from the mean by 3/4 of it
+/// or more; an accelerometer or speed-sensor fault raises r6 or r8. Alike rather than over:
+/// a common bias near the threshold leaves the wheels crossing it one by one, and each
+/// partial pattern would restart the hold.
+pub fn common_mode(over: u16, r: &[f64; super::COUNT], th: &[f64; super::COUNT]) -> bool {
+    if over == 0 || over & !(super::R1_R4 | super::R9_R12) != 0 {
+        return false;
+    }
+    [0, 8].iter().all(|&base| {
+        let bank = &r[base..base + 4];
+        let mean = 0.25 * bank.iter().sum::<f64>();
+        bank.iter()
+            .zip(&th[base..base + 4])
+            .all(|(x, t)| libm::fabs(x - mean) <= ALIKE * t)
+    })
 }
 
 /// Settings of [`MassEstimator`].
@@ -198,23 +213,33 @@ mod tests {
     #[test]
     fn only_the_four_wheels_alike_keep_the_fit_learning() {
         use crate::residual::{R1_R4, R9_R12, bit};
+        let th = [8.0; crate::residual::COUNT];
         let mut r = [0.0; crate::residual::COUNT];
-        r[..4].copy_from_slice(&[12.0, 11.0, 13.0, 12.5]);
-        assert!(common_mode(R1_R4 | R9_R12, &r));
-        assert!(common_mode(R1_R4, &r));
-        // r9 and r10 over for the front wheels, r3 and r4 for the rear: still every wheel.
-        assert!(common_mode(bit(9) | bit(10) | bit(3) | bit(4), &r));
-        assert!(!common_mode(0, &r), "nothing over: no pattern");
+        r[..4].copy_from_slice(&[9.0, 7.5, 10.0, 8.5]);
+        r[8..].copy_from_slice(&[9.5, 7.0, 10.0, 9.0]);
+        assert!(common_mode(R1_R4 | R9_R12, &r, &th));
+        // A common bias at the threshold: some wheels over, some just under, still alike.
+        assert!(common_mode(bit(1) | bit(3) | bit(9) | bit(11), &r, &th));
+        assert!(!common_mode(0, &r, &th), "nothing over: no pattern");
         assert!(
-            !common_mode(bit(1) | bit(9), &r),
-            "one wheel: a wheel fault"
-        );
-        assert!(
-            !common_mode(R1_R4 | bit(6), &r),
+            !common_mode(R1_R4 | bit(6), &r, &th),
             "r6 over: an accelerometer fault"
         );
-        r[2] = -13.0;
-        assert!(!common_mode(R1_R4, &r), "mixed signs");
+        // One wheel's torque fault: r1 and r9 at 1.2 thresholds, the others quiet.
+        let mut one = [0.0; crate::residual::COUNT];
+        one[0] = 9.6;
+        one[8] = 9.6;
+        assert!(
+            !common_mode(bit(1) | bit(9), &one, &th),
+            "one wheel: a wheel fault"
+        );
+        // A wheel-speed fault: r1-r4 moved alike through the online k_x, r9 alone.
+        let mut speed = r;
+        speed[8..].copy_from_slice(&[12.0, 0.5, -0.3, 0.2]);
+        assert!(
+            !common_mode(R1_R4 | bit(9), &speed, &th),
+            "r9-r12 not alike"
+        );
     }
 
     #[test]

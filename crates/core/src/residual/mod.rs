@@ -338,11 +338,11 @@ impl ResidualGenerator {
     }
 
     /// Holds the online mass fit for the rolling-radius hold time from now when residuals are
-    /// over threshold (`over`, bit `n−1` for `r_n`, with their values `r`) in any pattern but
-    /// a mass error's ([`mass::common_mode`]).
+    /// over threshold (`over`, bit `n−1` for `r_n`, with their values `r` and thresholds `th`)
+    /// in any pattern but a mass error's ([`mass::common_mode`]).
     #[inline]
-    pub fn hold_mass(&mut self, over: u16, r: &[f64; COUNT]) {
-        if over != 0 && !mass::common_mode(over, r) {
+    pub fn hold_mass(&mut self, over: u16, r: &[f64; COUNT], th: &[f64; COUNT]) {
+        if over != 0 && !mass::common_mode(over, r, th) {
             self.mass.hold();
         }
     }

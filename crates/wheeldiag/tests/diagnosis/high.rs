@@ -18,7 +18,7 @@ use wheeldiag::simulate::MemoryRun;
 use wheeldiag_core::highlevel::{HighLevelConfig, HighLevelDiagnoser};
 use wheeldiag_core::id::{FaultTarget, MotorId, Wheel};
 use wheeldiag_core::isolation::matrix::TABLE2;
-use wheeldiag_core::residual::NAMES;
+use wheeldiag_core::residual::{NAMES, R1_R4, R9_R12};
 use wheeldiag_core::vehicle::VehicleModelParams;
 
 /// A scenario text: `name`, `duration` (s), `seed`, then TOML tables.
@@ -293,6 +293,60 @@ fn a_steady_turn_loads_the_outer_wheels_without_a_side_pattern() {
     assert!(b > 0.5, "without load sensitivity: outer - inner = {b}");
     assert!(a < 0.5 * b, "outer - inner = {a} with, {b} without");
     assert_no_events(&with.diagnosis);
+}
+
+#[test]
+fn a_car_heavier_than_its_model_is_learnt_and_its_alarm_clears() {
+    // The plant weighs 2,150 kg against the model's 1,850 (a full load) and accelerates at
+    // 0.3, then 0.6 m/s². With the model's mass, eq. (8)'s loads and eq. (11)'s `m a_x` are
+    // 16 % off and every wheel's r1-r4, r9-r12 sits over its threshold to the end. The online
+    // mass (`residual::mass`) learns the plant's within a few seconds (a little more: the
+    // drives deliver a few per cent less than commanded, which it takes as mass), and the
+    // alarm raised at the start clears. Regression: a hold released only while three or four
+    // wheels were over kept the fit at 1,910-1,970 kg here, the wheels crossing the threshold
+    // one by one.
+    let body = "[vehicle]\nmass = 2150.0\n[initial]\nvx = 12.0\n[sensors]\nnoise = true\n\
+                [driver]\nthrottle = [[0.0, 0.3], [3.0, 0.3], [3.2, 0.5]]\n\
+                [diagnosis]\n\"model.mass\" = 1850.0\n\"model.sprung_mass\" = 1650.0";
+    let learnt = run(&drive("heavy", 8.0, 5, body));
+    let fixed = run(&drive(
+        "heavy-fixed",
+        8.0,
+        5,
+        &format!("{body}\n\"mass.tc\" = 0.0"),
+    ));
+    let wheels = R1_R4 | R9_R12;
+    assert_eq!(
+        over_between(&fixed, 6.0, 8.0) & wheels,
+        wheels,
+        "the model's mass: {:?}",
+        names(over_between(&fixed, 6.0, 8.0))
+    );
+    let m = *column(&learnt, "mass_est").last().unwrap();
+    assert!((2100.0..2260.0).contains(&m), "learnt mass {m} kg");
+    assert_eq!(*column(&fixed, "mass_est").last().unwrap(), 1850.0);
+    assert_eq!(
+        over_between(&learnt, 5.0, 8.0),
+        0,
+        "{:?}",
+        names(over_between(&learnt, 5.0, 8.0))
+    );
+    assert!(
+        learnt
+            .diagnosis
+            .events
+            .iter()
+            .all(|e| e.cleared_at.is_some_and(|t| t < 3.0)),
+        "{:#?}",
+        learnt.diagnosis.events
+    );
+    assert!(
+        fixed
+            .diagnosis
+            .events
+            .iter()
+            .any(|e| e.cleared_at.is_none())
+    );
 }
 
 /// The first event answering a fault in `[start, end + 0.5]`; asserts that it names `target`
