@@ -60,7 +60,7 @@ pub fn common_mode(over: u16, r: &[f64; super::COUNT], th: &[f64; super::COUNT])
         let mean = 0.25 * bank.iter().sum::<f64>();
         bank.iter()
             .zip(&th[base..base + 4])
-            .all(|(x, t)| libm::fabs(x - mean) <= ALIKE * t)
+            .all(|(x, t)| libm::fabs(x - mean) < ALIKE * t)
     })
 }
 
