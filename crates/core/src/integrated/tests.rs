@@ -30,6 +30,15 @@ fn run(
     run_with(fault, h, config, h_event)
 }
 
+/// `fault` while `t` (s) is in the runs' fault window [0.15, 0.35), no fault outside it.
+fn fault_window(fault: Fault, t: f64) -> Fault {
+    if (0.15..0.35).contains(&t) {
+        fault
+    } else {
+        Fault::None
+    }
+}
+
 /// [`run`] with the high-level event `high(t)` in `h` instead of `H_FL`.
 fn run_with(
     fault: Fault,
@@ -50,11 +59,7 @@ fn run_with(
     let mut h_on = false;
     for k in 0..10_000usize {
         let t = k as f64 * H;
-        let f = if (0.15..0.35).contains(&t) {
-            fault
-        } else {
-            Fault::None
-        };
+        let f = fault_window(fault, t);
         let i = if t < 0.02 { 0.0 } else { 300.0 };
         let s = bench.step(t, i, 150.0, f);
         d.step_motor(FL, &s);
@@ -348,11 +353,7 @@ fn a_low_level_run_elsewhere_and_integrated_gives_the_decisions_of_step_motor() 
         let mut integrated_steps = 0;
         for k in 0..10_000usize {
             let t = k as f64 * H;
-            let f = if (0.15..0.35).contains(&t) {
-                fault
-            } else {
-                Fault::None
-            };
+            let f = fault_window(fault, t);
             let s = bench.step(t, if t < 0.02 { 0.0 } else { 300.0 }, 150.0, f);
             let one = *whole.step_motor(FL, &s);
             let other = *low.step(&s);
