@@ -40,6 +40,8 @@ fn model() -> MotorModel {
         i_max: 500.0,
         dead_time_voltage: 5.76,
         dead_time_band: 5.0,
+        v_dc: 288.0,
+        dead_time_declared: true,
     }
 }
 

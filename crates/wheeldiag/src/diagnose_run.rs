@@ -77,8 +77,22 @@ pub const RESIDUAL_TRACE: [&str; 52] = [
 ];
 
 /// Low-level residual trace columns (motor rate, decimated for vehicle runs).
-pub const LOWLEVEL_TRACE: [&str; 9] = [
-    "t", "r13", "r14", "level13", "level14", "th13", "th14", "flag_l1", "flag_l2",
+pub const LOWLEVEL_TRACE: [&str; 15] = [
+    "t",
+    "r13",
+    "r14",
+    "level13",
+    "level14",
+    "th13",
+    "th14",
+    "flag_l1",
+    "flag_l2",
+    "r_theta",
+    "th_theta",
+    "flag_lt",
+    "dead_time_est",
+    "flux_error_est",
+    "resistance_error_est",
 ];
 
 /// The diagnoser's nominal motor model: the preset's nominal (cold, datasheet) constants and
@@ -93,6 +107,8 @@ pub fn motor_model(m: &MotorParams) -> MotorModel {
         i_max: m.i_max,
         dead_time_voltage: m.dead_time * m.switching_frequency * m.v_dc,
         dead_time_band: m.dead_time_current_band,
+        v_dc: m.v_dc,
+        dead_time_declared: true,
     }
 }
 
@@ -146,7 +162,7 @@ pub struct TraceSpec<'a> {
 }
 
 /// One row of a low-level trace ([`LOWLEVEL_TRACE`]).
-pub fn low_trace_row(out: &LowLevelOutput) -> [f64; 9] {
+pub fn low_trace_row(out: &LowLevelOutput) -> [f64; 15] {
     let f = |bit: u8| f64::from(u8::from(out.flags & bit != 0));
     [
         out.t,
@@ -158,6 +174,12 @@ pub fn low_trace_row(out: &LowLevelOutput) -> [f64; 9] {
         out.threshold[1],
         f(wheeldiag_core::lowlevel::L1),
         f(wheeldiag_core::lowlevel::L2),
+        out.r_theta,
+        out.threshold_theta,
+        f(wheeldiag_core::lowlevel::LT),
+        out.learnt[0],
+        out.learnt[1],
+        out.learnt[2],
     ]
 }
 

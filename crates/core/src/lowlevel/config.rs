@@ -7,6 +7,13 @@
 //! | `lowlevel.envelope.tc` | decay of the residual envelope and of the threshold's hold | s | 0.03 |
 //! | `lowlevel.observer.correction_tc` | output injection of the model current (0: off) | s | 0 |
 //! | `lowlevel.observer.resistance_tc` | time constant of the resistance learning (0: off) | s | 0 |
+//! | `lowlevel.inverter.memory` | memory of the fit of the dead-time voltage and the flux error ([`super::voltage_error`]; 0: the declared values as they are) | s | 10 |
+//! | `lowlevel.inverter.c_dt_learned` | relative uncertainty left of a learnt dead-time voltage | - | 0.1 |
+//! | `lowlevel.inverter.learn_max` | upper bound of the learnt dead-time voltage | fraction of `v_dc` | 0.03 |
+//! | `lowlevel.inverter.hold_time` | the learning is held this long after a flag | s | 0.05 |
+//! | `lowlevel.inverter.start_tc` | output injection of the model current while an undeclared dead time is learnt, fading as it is (0: off) | s | 0.002 |
+//! | `lowlevel.inverter.flux_min_emf` | the flux is learnt above this back-EMF | fraction of `v_dc` | 0.05 |
+//! | `lowlevel.threshold.c_phi_learned` | relative uncertainty of the learnt `φ_m` (plus angle offset, rad) | - | 0.015 |
 //! | `lowlevel.threshold.fixed_mode` | 1: fixed threshold, 0: adaptive | switch | 0 |
 //! | `lowlevel.threshold.fixed` | fixed threshold | fraction of `i_max` | 0.1 |
 //! | `lowlevel.threshold.c0` | noise floor of the adaptive threshold | fraction of `i_max` | 0.01 |
@@ -64,6 +71,9 @@
 
 use crate::highlevel::ConfigError;
 use crate::highlevel::DebounceTimes;
+use crate::motor::MotorModel;
+
+use super::voltage_error::VoltageErrorSettings;
 
 /// The settings of [`super::LowLevelDiagnoser`] (module table for names and defaults).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,6 +86,20 @@ pub struct LowLevelConfig {
     pub correction_tc: f64,
     /// `lowlevel.observer.resistance_tc`, s (0: no learning).
     pub resistance_tc: f64,
+    /// `lowlevel.inverter.memory`, s (0: no learning).
+    pub dead_time_memory: f64,
+    /// `lowlevel.inverter.c_dt_learned`, -.
+    pub c_dt_learned: f64,
+    /// `lowlevel.inverter.learn_max`, fraction of `v_dc`.
+    pub dead_time_max: f64,
+    /// `lowlevel.inverter.hold_time`, s.
+    pub dead_time_hold: f64,
+    /// `lowlevel.inverter.flux_min_emf`, fraction of `v_dc`.
+    pub flux_min_emf: f64,
+    /// `lowlevel.inverter.start_tc`, s.
+    pub dead_time_start_tc: f64,
+    /// `lowlevel.threshold.c_phi_learned`, -.
+    pub c_phi_learned: f64,
     /// `lowlevel.threshold.fixed_mode`.
     pub fixed_threshold: bool,
     /// `lowlevel.threshold.fixed`, fraction of `i_max`.
@@ -117,6 +141,13 @@ impl Default for LowLevelConfig {
             envelope_tc: 0.03,
             correction_tc: 0.0,
             resistance_tc: 0.0,
+            dead_time_memory: 10.0,
+            c_dt_learned: 0.1,
+            dead_time_max: 0.03,
+            dead_time_hold: 0.05,
+            flux_min_emf: 0.05,
+            dead_time_start_tc: 0.002,
+            c_phi_learned: 0.015,
             fixed_threshold: false,
             fixed: 0.1,
             c0: 0.01,
@@ -163,6 +194,35 @@ fn switch(key: &str, value: f64) -> Result<bool, ConfigError> {
 }
 
 impl LowLevelConfig {
+    /// The voltage-error learning of motor `m` ([`super::voltage_error`]): the dead-time
+    /// voltage has the prior mean `m.dead_time_voltage` with the standard deviation `c_dt`
+    /// times a declared value, or `learn_max v_dc` for an undeclared one (then also its upper
+    /// bound); the flux error has the prior mean 0 and standard deviation `c_phi φ_m`, and enters
+    /// the fit above the back-EMF `flux_min_emf v_dc`; the resistance error the prior mean 0 and
+    /// standard deviation `c_r R`.
+    pub fn voltage_error(&self, m: &MotorModel) -> VoltageErrorSettings {
+        let declared = m.dead_time_voltage;
+        let max = (self.dead_time_max * m.v_dc).max(declared);
+        VoltageErrorSettings {
+            declared,
+            max,
+            dead_time_sigma: if m.dead_time_declared {
+                self.c_dt * declared
+            } else {
+                max
+            },
+            dead_time_floor: self.c_dt_learned.min(self.c_dt),
+            flux_sigma: self.c_phi * m.phi_m,
+            flux_floor: self.c_phi_learned.min(self.c_phi) * m.phi_m,
+            resistance_sigma: self.c_r * m.r,
+            resistance_floor: self.c_r_learned.min(self.c_r) * m.r,
+            memory: self.dead_time_memory,
+            omega_min: self.flux_min_emf * m.v_dc / m.phi_m,
+            hold_time: self.dead_time_hold,
+            band: m.dead_time_band,
+        }
+    }
+
     /// Overrides one setting by its full name (module table). The error names the key.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
         let pos = |v| finite_min(name, v, true);
@@ -175,6 +235,19 @@ impl LowLevelConfig {
             "envelope.tc" => self.envelope_tc = pos(value)?,
             "observer.correction_tc" => self.correction_tc = nonneg(value)?,
             "observer.resistance_tc" => self.resistance_tc = nonneg(value)?,
+            "inverter.memory" => self.dead_time_memory = nonneg(value)?,
+            "inverter.c_dt_learned" => self.c_dt_learned = nonneg(value)?,
+            "inverter.learn_max" => {
+                self.dead_time_max = if (0.0..=0.5).contains(&value) {
+                    value
+                } else {
+                    return Err(ConfigError::invalid(name, "must be within 0..0.5 (of v_dc)"));
+                }
+            }
+            "inverter.hold_time" => self.dead_time_hold = nonneg(value)?,
+            "inverter.flux_min_emf" => self.flux_min_emf = nonneg(value)?,
+            "inverter.start_tc" => self.dead_time_start_tc = nonneg(value)?,
+            "threshold.c_phi_learned" => self.c_phi_learned = nonneg(value)?,
             "threshold.c_r_learned" => self.c_r_learned = nonneg(value)?,
             "threshold.fixed_mode" => self.fixed_threshold = switch(name, value)?,
             "threshold.fixed" => self.fixed = pos(value)?,

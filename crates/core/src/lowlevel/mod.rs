@@ -45,6 +45,7 @@ pub mod config;
 pub mod position;
 pub mod residual;
 pub mod threshold;
+pub mod voltage_error;
 
 pub use config::LowLevelConfig;
 
@@ -59,7 +60,8 @@ use crate::motor::MotorModel;
 use crate::sample::MotorSample;
 use position::{PositionResidual, PositionThreshold};
 use residual::ResidualGenerator;
-use threshold::Threshold;
+use threshold::{Threshold, Uncertainty};
+use voltage_error::VoltageErrorLearner;
 
 /// Number of low-level fault slots: phase-a sensor, phase-b sensor, position sensor.
 pub const SLOTS: usize = 3;
@@ -120,6 +122,9 @@ pub struct LowLevelOutput {
     pub threshold_theta: f64,
     /// The phase envelopes are balanced (smaller ≥ `lowlevel.position.balance` × larger).
     pub balanced: bool,
+    /// The model's voltage errors as learnt ([`voltage_error`]): dead-time voltage (V), flux
+    /// error (V·s), resistance error (Ω).
+    pub learnt: [f64; 3],
     /// Flags `f(L1)` ([`L1`]), `f(L2)` ([`L2`]), `f(L_θ)` ([`LT`]) of this step (0 when not
     /// evaluable).
     pub flags: u8,
@@ -146,6 +151,11 @@ pub struct LowLevelDiagnoser {
     np: f64,
     h: f64,
     generator: ResidualGenerator,
+    learner: VoltageErrorLearner,
+    /// Output-injection gain while an undeclared dead time is unlearnt (0: none).
+    start_injection: f64,
+    /// `L_d / h`, Ω (virtual resistance per unit of injection gain).
+    ld_h: f64,
     threshold: Threshold,
     position: PositionResidual,
     position_threshold: PositionThreshold,
@@ -184,12 +194,15 @@ impl LowLevelDiagnoser {
             return Err(ConfigError::invalid("motor_dt", "must be finite and > 0"));
         }
         model.validate()?;
+        let learning = config.voltage_error(&model);
+        let learner = VoltageErrorLearner::new(&learning, dt);
         let generator = ResidualGenerator::new(
             &model,
             dt,
             config.filter_tc,
             config.correction_tc,
             config.resistance_tc,
+            learner.learning() || learner.dead_time() > 0.0,
         );
         let r_c = generator.injection_resistance(&model);
         // After a dropout the model restarts from the measurement and needs three of its
@@ -204,6 +217,16 @@ impl LowLevelDiagnoser {
             np: model.np,
             h: dt,
             generator,
+            learner,
+            start_injection: if !model.dead_time_declared
+                && learner.learning()
+                && config.dead_time_start_tc > 0.0
+            {
+                1.0 - libm::exp(-dt / config.dead_time_start_tc)
+            } else {
+                0.0
+            },
+            ld_h: model.ld / dt,
             threshold: Threshold::new(&model, &config, r_c, dt),
             position: PositionResidual::new(&model, dt, config.position_tc),
             position_threshold: PositionThreshold::new(&model, &config, dt),
@@ -247,6 +270,7 @@ impl LowLevelDiagnoser {
                 r_theta: 0.0,
                 threshold_theta: 0.0,
                 balanced: false,
+                learnt: [0.0; 3],
                 flags: 0,
                 valid: false,
                 evaluable: false,
@@ -274,6 +298,11 @@ impl LowLevelDiagnoser {
     /// Debounce state of the slots (current_a, current_b, position).
     pub fn events(&self) -> &EventManager<FaultTarget, SLOTS> {
         &self.events
+    }
+
+    /// The learnt voltage errors of the model (dead time, flux; [`voltage_error`]).
+    pub fn voltage_errors(&self) -> &VoltageErrorLearner {
+        &self.learner
     }
 
     /// The confirmed low-level fault, if any (the slot whose event is in progress).
@@ -332,7 +361,20 @@ impl LowLevelDiagnoser {
             self.position.reset();
             self.out.level = [0.0; 2];
         }
-        let g = self.generator.step(currents, h.theta, h.omega_r, h.v);
+        self.learner.hold(self.out.flags != 0 || self.failed != 0);
+        // While an undeclared dead time is not learnt yet, the model follows the measurement
+        // (its own free run would carry the unlearnt error for `L/R`), fading as it is learnt.
+        let inject = self.start_injection * self.learner.unlearnt()[0];
+        let g = self.generator.step(
+            currents,
+            h.theta,
+            h.omega_r,
+            h.v,
+            self.learner.dead_time(),
+            self.learner.flux(),
+            self.learner.resistance(),
+            inject,
+        );
 
         let out = &mut self.out;
         out.t = s.t;
@@ -345,16 +387,34 @@ impl LowLevelDiagnoser {
             *lvl = if a > decayed { a } else { decayed };
         }
         let omega_e = self.np * h.omega_r;
-        let th = self.threshold.update(g.x.d, g.x.q, omega_e, g.learned);
+        let learnt = self.learner.uncertainty();
+        let uncertainty = Uncertainty {
+            learned_r: g.learned,
+            resistance: learnt.resistance,
+            dead_time: learnt.dead_time,
+            flux: learnt.flux,
+            injection: self.ld_h * inject,
+        };
+        let th = self.threshold.update(g.x.d, g.x.q, omega_e, &uncertainty);
         out.threshold = [th, th];
-        let r_theta = self
-            .position
-            .step(if valid { g.y } else { None }, g.u_d_measured, omega_e);
-        let th_theta = self
-            .position_threshold
-            .update(g.x.d, g.x.q, omega_e, g.learned);
+        let y = if valid { g.y } else { None };
+        let r_theta = self.position.step(y, g.u_measured, omega_e);
+        self.learner
+            .update(self.position.balance(), g.s_measured, y, omega_e);
+        let th_theta = self.position_threshold.update(
+            g.x.d,
+            g.x.q,
+            omega_e,
+            self.learner.dead_time(),
+            &uncertainty,
+        );
         out.r_theta = r_theta;
         out.threshold_theta = th_theta;
+        out.learnt = [
+            self.learner.dead_time(),
+            self.learner.flux(),
+            self.learner.resistance(),
+        ];
         let [l13, l14] = out.level;
         let (lo, hi) = if l13 < l14 { (l13, l14) } else { (l14, l13) };
         let balanced = lo >= self.balance * hi;

@@ -44,25 +44,29 @@ use crate::math::park::Dq;
 use crate::motor::MotorModel;
 
 use super::LowLevelConfig;
+use super::threshold::Uncertainty;
 
 /// The d-axis parity residual of one motor.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PositionResidual {
     r: f64,
+    ld: f64,
     ld_h: f64,
     lq: f64,
+    lq_h: f64,
+    phi_m: f64,
     lp: f64,
     prev: Option<Prev>,
     value: f64,
+    balance: Option<Dq>,
 }
 
 /// What step `k` leaves for step `k + 1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Prev {
     y: Dq,
-    u_d: f64,
-    /// `ω_e L_q`, Ω.
-    omega_lq: f64,
+    u: Dq,
+    omega_e: f64,
 }
 
 impl PositionResidual {
@@ -70,11 +74,15 @@ impl PositionResidual {
     pub fn new(m: &MotorModel, h: f64, tc: f64) -> Self {
         PositionResidual {
             r: m.r,
+            ld: m.ld,
             ld_h: m.ld / h,
             lq: m.lq,
+            lq_h: m.lq / h,
+            phi_m: m.phi_m,
             lp: if tc > 0.0 { libm::exp(-h / tc) } else { 0.0 },
             prev: None,
             value: 0.0,
+            balance: None,
         }
     }
 
@@ -82,29 +90,43 @@ impl PositionResidual {
     pub fn reset(&mut self) {
         self.prev = None;
         self.value = 0.0;
+        self.balance = None;
     }
 
-    /// One step: `y` the measured current in the measured frame (A) if valid, `u_d` the d
-    /// voltage applied from now to the next step (V, incl. the modelled dead-time error),
-    /// `omega_e` the electrical speed (rad/s). Returns the filtered residual (V).
+    /// One step: `y` the measured current in the measured frame (A) if valid, `u` the
+    /// voltage applied from now to the next step (V, incl. the modelled dead-time and flux
+    /// errors), `omega_e` the electrical speed (rad/s). Returns the filtered residual (V).
     #[inline]
-    pub fn step(&mut self, y: Option<Dq>, u_d: f64, omega_e: f64) -> f64 {
+    pub fn step(&mut self, y: Option<Dq>, u: Dq, omega_e: f64) -> f64 {
         let Some(y) = y else {
             self.prev = None;
+            self.balance = None;
             return self.value;
         };
+        self.balance = None;
         if let Some(p) = self.prev {
             let md = 0.5 * (p.y.d + y.d);
             let mq = 0.5 * (p.y.q + y.q);
-            let raw = p.u_d - self.ld_h * (y.d - p.y.d) - self.r * md + p.omega_lq * mq;
+            let w = p.omega_e;
+            let raw = p.u.d - self.ld_h * (y.d - p.y.d) - self.r * md + w * self.lq * mq;
+            let raw_q = p.u.q
+                - self.lq_h * (y.q - p.y.q)
+                - self.r * mq
+                - w * (self.ld * md + self.phi_m);
             self.value = raw + self.lp * (self.value - raw);
+            self.balance = Some(Dq { d: raw, q: raw_q });
         }
-        self.prev = Some(Prev {
-            y,
-            u_d,
-            omega_lq: omega_e * self.lq,
-        });
+        self.prev = Some(Prev { y, u, omega_e });
         self.value
+    }
+
+    /// The unfiltered voltage balance of eq. (30), both rows, over the step that the last
+    /// [`Self::step`] completed: applied minus needed voltage, V (`None` on a first sample).
+    /// Its d row is `r_θ` before the low-pass; both rows teach the model its voltage errors
+    /// ([`super::voltage_error`]).
+    #[inline]
+    pub fn balance(&self) -> Option<Dq> {
+        self.balance
     }
 
     /// The filtered residual of the last step, V.
@@ -116,9 +138,11 @@ impl PositionResidual {
 /// The threshold of `|r_θ|`: the d-axis share of the voltage uncertainty, V.
 ///
 /// ```text
-/// th_θ = v_n + (c_R R |î| + c_dt (4/3) Δv_dt) |î_d| / (|î| + i_b) + v_b min(1, i_b / ((|î| + i_b) min(1, |ω_e| tc)))
+/// th_θ = v_n + (c_R R |î| + (4/3) U_dt) |î_d| / (|î| + i_b) + v_b min(1, i_b / ((|î| + i_b) min(1, |ω_e| tc)))
 ///        + c_θ φ_m |ω_e| + c_L |ω_e| L_q |î_q|
 /// ```
+///
+/// (`U_dt`: the dead-time uncertainty, `c_dt Δv_dt` once known; [`super::dead_time`].)
 ///
 /// The term `v_b = (4/3) Δv_dt min(1, δi / i_b)` is the dead-time error that a current-sensor
 /// calibration offset `δi = lowlevel.position.current_offset · i_max` causes while the phase
@@ -144,10 +168,8 @@ pub struct PositionThreshold {
     /// `v_r − v_r_learned`, V/A.
     v_r_unlearned: f64,
     v_r_learned: f64,
-    v_dt: f64,
-    v_band: f64,
-    /// `v_band · band`, V·A.
-    v_band_band: f64,
+    /// `(4/3) min(1, δi / i_b)`: `v_b` per volt of dead-time voltage.
+    band_share: f64,
     band: f64,
     tc: f64,
     v_theta: f64,
@@ -160,16 +182,13 @@ impl PositionThreshold {
     /// The threshold of motor `m` with settings `c` at step `h` (s).
     pub fn new(m: &MotorModel, c: &LowLevelConfig, h: f64) -> Self {
         let tc = c.position_tc.max(h);
-        let v_band = (4.0 / 3.0)
-            * m.dead_time_voltage
-            * (c.position_current_offset * m.i_max / m.dead_time_band).min(1.0);
+        let band_share =
+            (4.0 / 3.0) * (c.position_current_offset * m.i_max / m.dead_time_band).min(1.0);
         PositionThreshold {
             floor: c.c0 * m.i_max * (m.r * libm::sqrt(h / (2.0 * tc)) + m.ld / tc) + c.position_v0,
             v_r_unlearned: c.c_r * m.r - c.c_r_learned * m.r,
             v_r_learned: c.c_r_learned * m.r,
-            v_dt: c.c_dt * (4.0 / 3.0) * m.dead_time_voltage,
-            v_band,
-            v_band_band: v_band * m.dead_time_band,
+            band_share,
             band: m.dead_time_band,
             tc,
             v_theta: c.position_c_theta * m.phi_m,
@@ -180,26 +199,23 @@ impl PositionThreshold {
     }
 
     /// The threshold (V) at model current `(id, iq)` (A) and electrical speed `omega_e`
-    /// (rad/s), with the fraction `learned` (0..1) of the resistance error learned; once per
+    /// (rad/s), with the model's dead-time voltage `dv` (V) and its uncertainty `u`; once per
     /// step.
     #[inline]
-    pub fn update(&mut self, id: f64, iq: f64, omega_e: f64, learned: f64) -> f64 {
+    pub fn update(&mut self, id: f64, iq: f64, omega_e: f64, dv: f64, u: &Uncertainty) -> f64 {
         let w = libm::fabs(omega_e);
         let (ad, aq) = (libm::fabs(id), libm::fabs(iq));
         let mag = ad + aq;
-        let v_r = self.v_r_learned + self.v_r_unlearned * (1.0 - learned);
+        let v_r = (self.v_r_learned + self.v_r_unlearned * (1.0 - u.learned_r)).min(u.resistance);
         // (v_r |î| + v_dt) |î_d| / (|î| + band), with |î| ≈ |î_d| + |î_q|.
         // Below 1/tc the crossings of the band outlast the low-pass: no averaging.
         let slow = (w * self.tc).clamp(1e-3, 1.0);
         let inv = 1.0 / ((mag + self.band) * slow);
-        let along = (v_r * mag + self.v_dt) * ad * inv * slow;
+        let along = (v_r * mag + (4.0 / 3.0) * u.dead_time) * ad * inv * slow;
         // min(v_band band inv, v_band) (the operands are finite: no NaN case to handle).
-        let in_band = self.v_band_band * inv;
-        let in_band = if in_band < self.v_band {
-            in_band
-        } else {
-            self.v_band
-        };
+        let v_band = self.band_share * dv;
+        let in_band = v_band * self.band * inv;
+        let in_band = if in_band < v_band { in_band } else { v_band };
         let th = self.floor + along + in_band + w * (self.v_theta + self.l_q * aq);
         let decayed = self.held * self.decay;
         self.held = if th > decayed { th } else { decayed };
@@ -221,6 +237,8 @@ mod tests {
             i_max: 500.0,
             dead_time_voltage: 5.76,
             dead_time_band: 5.0,
+            v_dc: 288.0,
+            dead_time_declared: true,
         }
     }
 
@@ -242,7 +260,7 @@ mod tests {
             let mut p = PositionResidual::new(&m, h, 4e-3);
             let mut r = 0.0;
             for _ in 0..4000 {
-                r = p.step(Some(i), vd + extra, w);
+                r = p.step(Some(i), Dq { d: vd + extra, q: 0.0 }, w);
             }
             assert!((r - want).abs() < 1e-6, "{extra}: {r}");
         }
@@ -260,7 +278,14 @@ mod tests {
         for k in 0..400 {
             let id = slope * h * k as f64;
             let mid = id + 0.5 * slope * h;
-            r = p.step(Some(Dq { d: id, q: 0.0 }), m.r * mid + m.ld * slope, 0.0);
+            r = p.step(
+                Some(Dq { d: id, q: 0.0 }),
+                Dq {
+                    d: m.r * mid + m.ld * slope,
+                    q: 0.0,
+                },
+                0.0,
+            );
         }
         assert!(r.abs() < 1e-9, "{r}");
     }
@@ -271,8 +296,14 @@ mod tests {
         let c = LowLevelConfig::default();
         let mut a = PositionThreshold::new(&m, &c, 50e-6);
         let mut b = PositionThreshold::new(&m, &c, 50e-6);
-        let on_q = a.update(0.0, 300.0, 600.0, 0.0);
-        let on_d = b.update(-300.0, 0.0, 600.0, 0.0);
+        let dv = m.dead_time_voltage;
+        let u = Uncertainty {
+            dead_time: c.c_dt * dv,
+            resistance: c.c_r * m.r,
+            ..Uncertainty::default()
+        };
+        let on_q = a.update(0.0, 300.0, 600.0, dv, &u);
+        let on_d = b.update(-300.0, 0.0, 600.0, dv, &u);
         // The q current moves only the inductance term; a d current adds R and dead time.
         let floor =
             c.c0 * m.i_max * (m.r * libm::sqrt(50e-6 / 2.0 / c.position_tc) + m.ld / c.position_tc);

@@ -33,6 +33,8 @@
 //! The dead-time error of the inverter is part of the model ([`crate::motor::inverter`]),
 //! evaluated on the model current, and transformed with the mid-step angle (the drive applies
 //! the command with a half-step advance, so the voltage it reports is the rotor-frame average).
+//! Its magnitude `Δv̂` and the magnet's flux error `Δφ̂` come from the caller, which learns
+//! them online ([`super::voltage_error`]).
 //!
 //! Per step: one `sincos` ([`super::trig`]), no division. The phase residual is taken as
 //! `y_ab − C x̂` directly (the measured phase currents minus the model's, eq. 41's `C` being
@@ -46,6 +48,7 @@ use crate::motor::{DeadTime, DqModel, MotorModel};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResidualGenerator {
     model: DqModel,
+    /// The dead-time vector of 1 V per phase (scaled by the model's `Δv̂`).
     dead: DeadTime,
     np: f64,
     half_h: f64,
@@ -59,7 +62,7 @@ pub struct ResidualGenerator {
     learned: f64,
     /// Output injection or resistance learning is on (`k > 0` or `kr > 0`).
     observer: bool,
-    /// The dead-time model is on.
+    /// The dead-time model is on (declared, or learnt).
     dead_time: bool,
     x: Dq,
     primed: bool,
@@ -82,9 +85,13 @@ pub struct ResidualStep {
     /// The model input applied from this step to the next (command, learned resistance,
     /// dead-time error), rotor frame, V.
     pub u: Dq,
-    /// `u.d` with the learned resistance and the dead-time error evaluated on the measured
-    /// current instead of the model current (for the position residual), V.
-    pub u_d_measured: f64,
+    /// `u` with the learnt resistance and the dead-time error evaluated on the measured
+    /// current instead of the model current (for the voltage balance of
+    /// [`super::position`]), V.
+    pub u_measured: Dq,
+    /// The dead-time vector of 1 V per phase at the measured current, rotor frame
+    /// (`None` without a valid current or without the dead-time model).
+    pub s_measured: Option<Dq>,
 }
 
 /// sin, cos of `θ + δ` from those of `θ`, small `|δ|` (≤ 0.2 rad: error < 3·10⁻⁶ rad·δ):
@@ -102,20 +109,21 @@ fn rotate(sc: SinCos, delta: f64) -> SinCos {
 
 impl ResidualGenerator {
     /// A generator for motor `m` at step `h` (s) with residual low-pass `filter_tc` (s),
-    /// output-injection time constant `correction_tc` (s, 0: none) and resistance-learning
-    /// time constant `resistance_tc` (s, 0: none).
+    /// output-injection time constant `correction_tc` (s, 0: none), resistance-learning
+    /// time constant `resistance_tc` (s, 0: none); `dead_time` switches the dead-time model on
+    /// (declared or learnt).
     pub fn new(
         m: &MotorModel,
         h: f64,
         filter_tc: f64,
         correction_tc: f64,
         resistance_tc: f64,
+        dead_time: bool,
     ) -> Self {
         let pole = |tc: f64| if tc > 0.0 { libm::exp(-h / tc) } else { 0.0 };
-        let dead = DeadTime::new(m.dead_time_voltage, m.dead_time_band);
         ResidualGenerator {
             model: DqModel::new(m, h),
-            dead,
+            dead: DeadTime::new(1.0, m.dead_time_band),
             np: m.np,
             half_h: 0.5 * h,
             k: if correction_tc > 0.0 {
@@ -139,7 +147,7 @@ impl ResidualGenerator {
             },
             learned: 0.0,
             observer: correction_tc > 0.0 || resistance_tc > 0.0,
-            dead_time: dead.enabled(),
+            dead_time,
             x: Dq::default(),
             primed: false,
             r: [0.0; 2],
@@ -158,7 +166,10 @@ impl ResidualGenerator {
     }
 
     /// One step. `current` is `Some((ia, ib))` if both phase currents are valid; `theta`
-    /// (rad), `omega_r` (rad/s) and `v` (V) must be finite (the caller holds missing ones).
+    /// (rad), `omega_r` (rad/s) and `v` (V) must be finite (the caller holds missing ones);
+    /// `dv` (V), `dphi` (V·s) and `dr` (Ω) are the model's dead-time voltage, flux error and
+    /// resistance error ([`super::voltage_error`]); `inject` is an output-injection gain (0..1) on top of the
+    /// configured one, for this step.
     #[inline]
     pub fn step(
         &mut self,
@@ -166,6 +177,10 @@ impl ResidualGenerator {
         theta: f64,
         omega_r: f64,
         v: Dq,
+        dv: f64,
+        dphi: f64,
+        dr: f64,
+        inject: f64,
     ) -> ResidualStep {
         let sc = crate::math::trig::sincos(theta);
         let mut x = self.x;
@@ -186,7 +201,7 @@ impl ResidualGenerator {
             let lp = self.lp;
             self.r[0] = ra + lp * (self.r[0] - ra);
             self.r[1] = rb + lp * (self.r[1] - rb);
-            if self.observer {
+            if self.observer || inject > 0.0 {
                 let nu = Dq {
                     d: y.d - x.d,
                     q: y.q - x.q,
@@ -203,31 +218,43 @@ impl ResidualGenerator {
                     self.dr = (self.dr - self.kr * dot * nrm).clamp(-self.r_lim, self.r_lim);
                     self.learned += (1.0 - self.learned) * w * self.learn_rate;
                 }
-                if self.k > 0.0 {
-                    x.d += self.k * nu.d;
-                    x.q += self.k * nu.q;
+                let k = self.k + inject;
+                if k > 0.0 {
+                    x.d += k * nu.d;
+                    x.q += k * nu.q;
                     x_ab = dq_to_ab(x, sc);
                 }
             }
             y_meas = Some(y);
         }
         let omega_e = self.np * omega_r;
+        // The resistance and back-EMF errors as voltages of the model input.
+        let r_extra = self.dr + dr;
         let mut u = Dq {
-            d: v.d - self.dr * x.d,
-            q: v.q - self.dr * x.q,
+            d: v.d - r_extra * x.d,
+            q: v.q - r_extra * x.q - omega_e * dphi,
         };
-        let mut u_d_measured = v.d - self.dr * y_meas.map_or(x.d, |y| y.d);
+        let mut u_measured = match y_meas {
+            Some(y) => Dq {
+                d: v.d - r_extra * y.d,
+                q: v.q - r_extra * y.q - omega_e * dphi,
+            },
+            None => u,
+        };
+        let mut s_measured = None;
         if self.primed && self.dead_time {
-            let e: AlphaBeta = self.dead.error(x_ab.0, x_ab.1);
+            let unit: AlphaBeta = self.dead.error(x_ab.0, x_ab.1);
             let sc_mid = rotate(sc, omega_e * self.half_h);
-            let e = park(e, sc_mid);
-            u.d += e.d;
-            u.q += e.q;
+            let s = park(unit, sc_mid);
+            u.d += dv * s.d;
+            u.q += dv * s.q;
             if let Some((ia, ib)) = current {
-                let em = self.dead.error(ia, ib);
-                u_d_measured += sc_mid.sin * em.alpha - sc_mid.cos * em.beta;
+                let sm = park(self.dead.error(ia, ib), sc_mid);
+                u_measured.d += dv * sm.d;
+                u_measured.q += dv * sm.q;
+                s_measured = Some(sm);
             } else {
-                u_d_measured += e.d;
+                u_measured = u;
             }
         }
         let out = ResidualStep {
@@ -237,7 +264,8 @@ impl ResidualGenerator {
             learned: self.learned,
             y: y_meas,
             u,
-            u_d_measured,
+            u_measured,
+            s_measured,
         };
         if self.primed {
             self.x = self.model.predict(x, u, omega_e);

@@ -68,6 +68,8 @@ pub(crate) mod sim {
                 i_max: self.i_max,
                 dead_time_voltage: self.dead_v,
                 dead_time_band: self.band,
+                v_dc: self.v_dc,
+                dead_time_declared: true,
             }
         }
     }
@@ -265,10 +267,22 @@ pub(crate) mod sim {
         t_end: f64,
         dropout: impl Fn(usize) -> bool,
     ) -> Summary {
+        run_with_model(spec, spec.model(), profile, fault, window, t_end, dropout)
+    }
+
+    /// [`run`] with the diagnoser's model `model` instead of the plant's nominal one.
+    pub fn run_with_model(
+        spec: Spec,
+        model: MotorModel,
+        profile: impl Fn(f64) -> (f64, f64),
+        fault: Fault,
+        window: (f64, f64),
+        t_end: f64,
+        dropout: impl Fn(usize) -> bool,
+    ) -> Summary {
         let mut bench = Bench::new(spec, 7);
         let mut diag =
-            LowLevelDiagnoser::new(MotorId::Bench, spec.model(), LowLevelConfig::default(), H)
-                .unwrap();
+            LowLevelDiagnoser::new(MotorId::Bench, model, LowLevelConfig::default(), H).unwrap();
         let mut sum = Summary {
             th_free: f64::INFINITY,
             ..Summary::default()
@@ -329,7 +343,7 @@ pub(crate) mod sim {
     }
 }
 
-use sim::{AC6, Bench, Fault, H, LAB, run};
+use sim::{AC6, Bench, Fault, H, LAB, run, run_with_model};
 
 /// Speed ramps and current (torque) steps, standstill included.
 fn drive_cycle(spec: sim::Spec) -> impl Fn(f64) -> (f64, f64) {
@@ -552,4 +566,65 @@ fn a_lost_sensor_signal_raises_an_event_on_that_sensor_and_heals() {
 fn a_sensor_that_never_delivered_raises_nothing() {
     let events = lost_signal_events(|_, s| s.ib = f64::NAN);
     assert!(events.is_empty(), "{events:?}");
+}
+
+/// Regression (foreign-plant recordings, issue 12): a recording that declares no inverter got
+/// the plant preset's 2 µs dead time, a 5.8 V error that these ideal inverters don't have and
+/// ±50 A of r13, r14. Now an undeclared inverter is taken as ideal and its own dead time is
+/// learnt: here the plant has the AC6's 5.76 V (and the lab's 0.24 V) and the model is told
+/// nothing. Fault-free: no flag over the drive cycle after the learning's start-up. The
+/// paper's faults, injected after the start-up, are isolated as with a declared inverter.
+#[test]
+fn an_undeclared_dead_time_is_learnt_and_raises_nothing_nor_masks_a_fault() {
+    for spec in [AC6, LAB] {
+        let undeclared = MotorModel {
+            dead_time_voltage: 0.0,
+            dead_time_declared: false,
+            ..spec.model()
+        };
+        let s = run_with_model(
+            spec,
+            undeclared,
+            drive_cycle(spec),
+            Fault::None,
+            (0.0, 0.0),
+            0.6,
+            |_| false,
+        );
+        std::println!(
+            "undeclared, i_max {}: max level {:?} A, ratio {:?}",
+            spec.i_max,
+            s.max_level_free,
+            s.max_ratio_free
+        );
+        assert!(!s.any_nan);
+        assert!(s.events.is_empty(), "{:?}", s.events);
+        assert!(s.max_ratio_free.iter().all(|r| *r < 1.0));
+    }
+    let b = MotorId::Bench;
+    for (spec, fault, target) in [
+        (AC6, Fault::OffsetA(100.0), FaultTarget::CurrentA(b)),
+        (AC6, Fault::GainB(2.0), FaultTarget::CurrentB(b)),
+        (AC6, Fault::Theta(0.1), FaultTarget::Position(b)),
+        (LAB, Fault::OffsetA(5.0), FaultTarget::CurrentA(b)),
+        (LAB, Fault::GainB(2.0), FaultTarget::CurrentB(b)),
+    ] {
+        let (w, i) = if spec.i_max > 100.0 {
+            (150.0, 300.0)
+        } else {
+            (200.0, 0.02 / (1.5 * 4.0 * 1.25e-3))
+        };
+        let undeclared = MotorModel {
+            dead_time_voltage: 0.0,
+            dead_time_declared: false,
+            ..spec.model()
+        };
+        let ramp = move |t: f64| (if t < 0.02 { 0.0 } else { i }, w);
+        let s = run_with_model(spec, undeclared, ramp, fault, (0.6, 0.8), 1.0, |_| false);
+        std::println!("undeclared {fault:?}: ratio {:?} free {:?} {:?}", s.max_ratio_fault, s.max_ratio_free, s.events);
+        let began: Vec<_> = s.events.iter().filter(|e| e.2).collect();
+        assert_eq!(began.len(), 1, "{fault:?}: {:?}", s.events);
+        assert_eq!(began[0].0, target);
+        assert!((0.6..0.65).contains(&began[0].1), "{fault:?} at {}", began[0].1);
+    }
 }

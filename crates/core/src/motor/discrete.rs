@@ -122,6 +122,8 @@ mod tests {
             i_max: 500.0,
             dead_time_voltage: 0.0,
             dead_time_band: 5.0,
+            v_dc: 288.0,
+            dead_time_declared: true,
         }
     }
 
@@ -179,6 +181,8 @@ mod tests {
             i_max: 10.0,
             dead_time_voltage: 0.0,
             dead_time_band: 0.2,
+            v_dc: 24.0,
+            dead_time_declared: true,
         };
         for m in [ac6(), lab] {
             let h = 50e-6;

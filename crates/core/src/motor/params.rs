@@ -25,6 +25,12 @@ pub struct MotorModel {
     pub dead_time_voltage: f64,
     /// Phase current below which the dead-time error falls linearly to zero, A (> 0).
     pub dead_time_band: f64,
+    /// DC-link voltage, V (bounds the learnt dead-time voltage, `lowlevel.inverter.learn_max`).
+    pub v_dc: f64,
+    /// `dead_time_voltage` was declared (known to `lowlevel.threshold.c_dt`); `false`: the
+    /// drive's inverter is unknown and its dead time is learnt from 0
+    /// ([`crate::lowlevel::voltage_error`]).
+    pub dead_time_declared: bool,
 }
 
 impl MotorModel {
@@ -44,6 +50,7 @@ impl MotorModel {
         pos("motor.np", self.np)?;
         pos("motor.i_max", self.i_max)?;
         pos("motor.dead_time_band", self.dead_time_band)?;
+        pos("motor.v_dc", self.v_dc)?;
         if !(self.dead_time_voltage.is_finite() && self.dead_time_voltage >= 0.0) {
             return Err(ConfigError::invalid(
                 "motor.dead_time_voltage",
