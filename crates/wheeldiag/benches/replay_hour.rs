@@ -186,7 +186,7 @@ fn simulate(dir: &Path, format: Format, minutes: u32) -> Result<()> {
     }
     obs.rec.finish()?;
     std::fs::write(dir.join("scenario.toml.txt"), &text)?;
-    wheeldiag::simulate::write_meta(dir, &scenario)?;
+    wheeldiag::simulate::write_meta(dir, &scenario, &setup.motor)?;
     eprintln!(
         "  simulated {minutes} min into {} in {:.0} s",
         dir.display(),

@@ -3,7 +3,9 @@
 //! a simulated run gives the live run's `diagnosis.json` events.
 
 use crate::collect::{Collector, motor_slot, motor_trace_row};
-use crate::diagnose_run::{DiagnosisRun, LowLevelLane, TraceSpec, configure, motor_model};
+use crate::diagnose_run::{
+    DiagnosisRun, LowLevelLane, TraceSpec, configure, recording_motor_model,
+};
 use crate::diagnosis::DiagnosisFile;
 use crate::output::OutputDir;
 use crate::replay::{
@@ -248,7 +250,7 @@ pub fn execute(cfg: &DiagnoseConfig) -> Result<DiagnoseReport> {
 
     let out = OutputDir::create(&cfg.out)?;
     let dir = out.path().to_path_buf();
-    let motor_model = motor_model(&motor);
+    let motor_model = recording_motor_model(&motor, &meta.inverter);
     let make = |trace: &TraceSpec<'_>| match meta.kind {
         ScenarioKind::Vehicle => DiagnosisRun::vehicle(
             model,

@@ -18,7 +18,7 @@ use wheeldiag_core::motor::MotorModel;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
 use wheeldiag_sim::drive::MotorParams;
-use wheeldiag_sim::scenario::Override;
+use wheeldiag_sim::scenario::{Inverter, Override};
 
 /// High-level residual trace columns (vehicle rate).
 pub const RESIDUAL_TRACE: [&str; 52] = [
@@ -110,6 +110,32 @@ pub fn motor_model(m: &MotorParams) -> MotorModel {
         v_dc: m.v_dc,
         dead_time_declared: true,
     }
+}
+
+/// The diagnoser's motor model for a recording: the preset's constants with the inverter that
+/// the recording's `meta.toml` declares (spec/channels.md); an undeclared one is unknown, with
+/// no dead time to start from (the low level learns it), never the preset's.
+pub fn recording_motor_model(m: &MotorParams, inverter: &Inverter) -> MotorModel {
+    let mut model = motor_model(m);
+    match *inverter {
+        Inverter::Declared {
+            dead_time,
+            switching_frequency,
+            v_dc,
+            current_band,
+        } => {
+            let f = switching_frequency.unwrap_or(m.switching_frequency);
+            let v = v_dc.unwrap_or(m.v_dc);
+            model.dead_time_voltage = dead_time * f * v;
+            model.dead_time_band = current_band.unwrap_or(m.dead_time_current_band);
+            model.v_dc = v;
+        }
+        Inverter::Unknown => {
+            model.dead_time_voltage = 0.0;
+            model.dead_time_declared = false;
+        }
+    }
+    model
 }
 
 /// Applies a scenario's (or recording's) `[diagnosis]` table: `model.NAME` overrides a nominal

@@ -131,8 +131,13 @@ pub struct SimulateReport {
     pub diagnosis: DiagnosisFile,
 }
 
-/// Writes `meta.toml` of a recording: the hardware tables of the scenario (spec/channels.md).
-pub fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
+/// Writes `meta.toml` of a recording: the hardware tables of the scenario and the plant's
+/// inverter `motor` (spec/channels.md).
+pub fn write_meta(
+    dir: &Path,
+    s: &Scenario,
+    motor: &wheeldiag_sim::drive::MotorParams,
+) -> Result<()> {
     let mut doc = toml::Table::new();
     doc.insert("kind".into(), s.kind.as_str().into());
     doc.insert("scenario".into(), s.name.clone().into());
@@ -147,6 +152,15 @@ pub fn write_meta(dir: &Path, s: &Scenario) -> Result<()> {
         doc.insert("vehicle".into(), table(&s.vehicle));
     }
     doc.insert("motor".into(), table(&s.motor));
+    let mut inverter = toml::Table::new();
+    inverter.insert("dead_time".into(), motor.dead_time.into());
+    inverter.insert(
+        "switching_frequency".into(),
+        motor.switching_frequency.into(),
+    );
+    inverter.insert("v_dc".into(), motor.v_dc.into());
+    inverter.insert("current_band".into(), motor.dead_time_current_band.into());
+    doc.insert("inverter".into(), toml::Value::Table(inverter));
     let mut rates = toml::Table::new();
     rates.insert("motor_control".into(), s.rates.motor_control.into());
     rates.insert("vehicle".into(), s.rates.vehicle.into());
@@ -208,7 +222,7 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
     collector.finish()?;
     let seconds = started.elapsed().as_secs_f64();
     if cfg.record.is_some() {
-        write_meta(&dir.join("record"), &cfg.scenario)?;
+        write_meta(&dir.join("record"), &cfg.scenario, &cfg.setup.motor)?;
     }
     let events = match &mut collector.diagnosis {
         Some(d) => d.finish()?,

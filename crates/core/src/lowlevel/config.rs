@@ -12,7 +12,6 @@
 //! | `lowlevel.inverter.learn_max` | upper bound of the learnt dead-time voltage | fraction of `v_dc` | 0.03 |
 //! | `lowlevel.inverter.hold_time` | the learning is held this long after a flag | s | 0.05 |
 //! | `lowlevel.inverter.start_tc` | output injection of the model current while an undeclared dead time is learnt, fading as it is (0: off) | s | 0.002 |
-//! | `lowlevel.inverter.flux_min_emf` | the flux is learnt above this back-EMF | fraction of `v_dc` | 0.05 |
 //! | `lowlevel.threshold.c_phi_learned` | relative uncertainty of the learnt `φ_m` (plus angle offset, rad) | - | 0.015 |
 //! | `lowlevel.threshold.fixed_mode` | 1: fixed threshold, 0: adaptive | switch | 0 |
 //! | `lowlevel.threshold.fixed` | fixed threshold | fraction of `i_max` | 0.1 |
@@ -94,8 +93,6 @@ pub struct LowLevelConfig {
     pub dead_time_max: f64,
     /// `lowlevel.inverter.hold_time`, s.
     pub dead_time_hold: f64,
-    /// `lowlevel.inverter.flux_min_emf`, fraction of `v_dc`.
-    pub flux_min_emf: f64,
     /// `lowlevel.inverter.start_tc`, s.
     pub dead_time_start_tc: f64,
     /// `lowlevel.threshold.c_phi_learned`, -.
@@ -145,7 +142,6 @@ impl Default for LowLevelConfig {
             c_dt_learned: 0.1,
             dead_time_max: 0.03,
             dead_time_hold: 0.05,
-            flux_min_emf: 0.05,
             dead_time_start_tc: 0.002,
             c_phi_learned: 0.015,
             fixed_threshold: false,
@@ -197,9 +193,8 @@ impl LowLevelConfig {
     /// The voltage-error learning of motor `m` ([`super::voltage_error`]): the dead-time
     /// voltage has the prior mean `m.dead_time_voltage` with the standard deviation `c_dt`
     /// times a declared value, or `learn_max v_dc` for an undeclared one (then also its upper
-    /// bound); the flux error has the prior mean 0 and standard deviation `c_phi φ_m`, and enters
-    /// the fit above the back-EMF `flux_min_emf v_dc`; the resistance error the prior mean 0 and
-    /// standard deviation `c_r R`.
+    /// bound); the flux error has the prior mean 0 and standard deviation `c_phi φ_m`, the
+    /// resistance error the prior mean 0 and standard deviation `c_r R`.
     pub fn voltage_error(&self, m: &MotorModel) -> VoltageErrorSettings {
         let declared = m.dead_time_voltage;
         let max = (self.dead_time_max * m.v_dc).max(declared);
@@ -217,7 +212,6 @@ impl LowLevelConfig {
             resistance_sigma: self.c_r * m.r,
             resistance_floor: self.c_r_learned.min(self.c_r) * m.r,
             memory: self.dead_time_memory,
-            omega_min: self.flux_min_emf * m.v_dc / m.phi_m,
             hold_time: self.dead_time_hold,
             band: m.dead_time_band,
         }
@@ -241,11 +235,13 @@ impl LowLevelConfig {
                 self.dead_time_max = if (0.0..=0.5).contains(&value) {
                     value
                 } else {
-                    return Err(ConfigError::invalid(name, "must be within 0..0.5 (of v_dc)"));
+                    return Err(ConfigError::invalid(
+                        name,
+                        "must be within 0..0.5 (of v_dc)",
+                    ));
                 }
             }
             "inverter.hold_time" => self.dead_time_hold = nonneg(value)?,
-            "inverter.flux_min_emf" => self.flux_min_emf = nonneg(value)?,
             "inverter.start_tc" => self.dead_time_start_tc = nonneg(value)?,
             "threshold.c_phi_learned" => self.c_phi_learned = nonneg(value)?,
             "threshold.c_r_learned" => self.c_r_learned = nonneg(value)?,

@@ -59,7 +59,7 @@ use crate::math::park::Dq;
 use crate::motor::MotorModel;
 use crate::sample::MotorSample;
 use position::{PositionResidual, PositionThreshold};
-use residual::ResidualGenerator;
+use residual::{Corrections, ResidualGenerator};
 use threshold::{Threshold, Uncertainty};
 use voltage_error::VoltageErrorLearner;
 
@@ -156,6 +156,11 @@ pub struct LowLevelDiagnoser {
     start_injection: f64,
     /// `L_d / h`, Ω (virtual resistance per unit of injection gain).
     ld_h: f64,
+    /// `lowlevel.threshold.c_dt`: the dead-time uncertainty inside the band, where the fit
+    /// does not look.
+    c_dt: f64,
+    /// The dead-time current band, A.
+    band: f64,
     threshold: Threshold,
     position: PositionResidual,
     position_threshold: PositionThreshold,
@@ -227,6 +232,8 @@ impl LowLevelDiagnoser {
                 0.0
             },
             ld_h: model.ld / dt,
+            c_dt: config.c_dt,
+            band: model.dead_time_band,
             threshold: Threshold::new(&model, &config, r_c, dt),
             position: PositionResidual::new(&model, dt, config.position_tc),
             position_threshold: PositionThreshold::new(&model, &config, dt),
@@ -370,10 +377,12 @@ impl LowLevelDiagnoser {
             h.theta,
             h.omega_r,
             h.v,
-            self.learner.dead_time(),
-            self.learner.flux(),
-            self.learner.resistance(),
-            inject,
+            &Corrections {
+                dead_time: self.learner.dead_time(),
+                flux: self.learner.flux(),
+                resistance: self.learner.resistance(),
+                inject,
+            },
         );
 
         let out = &mut self.out;
@@ -388,10 +397,17 @@ impl LowLevelDiagnoser {
         }
         let omega_e = self.np * h.omega_r;
         let learnt = self.learner.uncertainty();
+        // The fit learns the dead time above `FIT_BANDS` bands only; below, the uncertainty of
+        // the band's shape (`c_dt Δv̂`: a current-sensor offset of 0.4 A moves the dead-time
+        // vector there by 0.4 V on the AC6) comes back in full, and above as `FIT_BANDS i_b / |î|`.
+        let mag = libm::fabs(g.x.d) + libm::fabs(g.x.q);
+        let fit_min = voltage_error::FIT_BANDS * self.band;
+        let in_band = if mag > fit_min { fit_min / mag } else { 1.0 };
+        let band_shape = self.c_dt * self.learner.dead_time() - learnt.dead_time;
         let uncertainty = Uncertainty {
             learned_r: g.learned,
             resistance: learnt.resistance,
-            dead_time: learnt.dead_time,
+            dead_time: learnt.dead_time + band_shape.max(0.0) * in_band,
             flux: learnt.flux,
             injection: self.ld_h * inject,
         };
@@ -399,8 +415,11 @@ impl LowLevelDiagnoser {
         out.threshold = [th, th];
         let y = if valid { g.y } else { None };
         let r_theta = self.position.step(y, g.u_measured, omega_e);
-        self.learner
-            .update(self.position.balance(), g.s_measured, y, omega_e);
+        self.learner.update(
+            self.position.balance(),
+            if valid { g.regressors } else { None },
+            omega_e,
+        );
         let th_theta = self.position_threshold.update(
             g.x.d,
             g.x.q,

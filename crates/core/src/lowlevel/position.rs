@@ -109,10 +109,8 @@ impl PositionResidual {
             let mq = 0.5 * (p.y.q + y.q);
             let w = p.omega_e;
             let raw = p.u.d - self.ld_h * (y.d - p.y.d) - self.r * md + w * self.lq * mq;
-            let raw_q = p.u.q
-                - self.lq_h * (y.q - p.y.q)
-                - self.r * mq
-                - w * (self.ld * md + self.phi_m);
+            let raw_q =
+                p.u.q - self.lq_h * (y.q - p.y.q) - self.r * mq - w * (self.ld * md + self.phi_m);
             self.value = raw + self.lp * (self.value - raw);
             self.balance = Some(Dq { d: raw, q: raw_q });
         }
@@ -260,7 +258,14 @@ mod tests {
             let mut p = PositionResidual::new(&m, h, 4e-3);
             let mut r = 0.0;
             for _ in 0..4000 {
-                r = p.step(Some(i), Dq { d: vd + extra, q: 0.0 }, w);
+                r = p.step(
+                    Some(i),
+                    Dq {
+                        d: vd + extra,
+                        q: 0.0,
+                    },
+                    w,
+                );
             }
             assert!((r - want).abs() < 1e-6, "{extra}: {r}");
         }

@@ -67,6 +67,21 @@ pub struct ResidualGenerator {
     x: Dq,
     primed: bool,
     r: [f64; 2],
+    /// The measured current of the previous step, if valid.
+    last_y: Option<Dq>,
+}
+
+/// The learnt corrections of the model for one step ([`super::voltage_error`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Corrections {
+    /// Dead-time voltage, V.
+    pub dead_time: f64,
+    /// Flux error (drive minus nominal), V·s.
+    pub flux: f64,
+    /// Resistance error (drive minus nominal), Ω.
+    pub resistance: f64,
+    /// Output-injection gain (0..1) on top of the configured one.
+    pub inject: f64,
 }
 
 /// What one step of the generator gives.
@@ -89,9 +104,13 @@ pub struct ResidualStep {
     /// current instead of the model current (for the voltage balance of
     /// [`super::position`]), V.
     pub u_measured: Dq,
-    /// The dead-time vector of 1 V per phase at the measured current, rotor frame
-    /// (`None` without a valid current or without the dead-time model).
-    pub s_measured: Option<Dq>,
+    /// The regressors of the voltage-error fit ([`super::voltage_error`]) for the step that
+    /// begins: the dead-time vector of 1 V per phase and the current, both from the previous
+    /// sample's measured current (rotor frame), not this one's: this sample's sensor noise is
+    /// in the balance of the step (`L Δy / h`), and a regressor carrying it biases the fit
+    /// (`E[y n] L / h`, 1.3 mΩ of resistance on the AC6 with 0.75 A of noise); `None` without
+    /// a valid current in both samples or without the dead-time model.
+    pub regressors: Option<(Dq, Dq)>,
 }
 
 /// sin, cos of `θ + δ` from those of `θ`, small `|δ|` (≤ 0.2 rad: error < 3·10⁻⁶ rad·δ):
@@ -151,6 +170,7 @@ impl ResidualGenerator {
             x: Dq::default(),
             primed: false,
             r: [0.0; 2],
+            last_y: None,
         }
     }
 
@@ -163,13 +183,12 @@ impl ResidualGenerator {
     pub fn reset(&mut self) {
         self.primed = false;
         self.r = [0.0; 2];
+        self.last_y = None;
     }
 
     /// One step. `current` is `Some((ia, ib))` if both phase currents are valid; `theta`
     /// (rad), `omega_r` (rad/s) and `v` (V) must be finite (the caller holds missing ones);
-    /// `dv` (V), `dphi` (V·s) and `dr` (Ω) are the model's dead-time voltage, flux error and
-    /// resistance error ([`super::voltage_error`]); `inject` is an output-injection gain (0..1) on top of the
-    /// configured one, for this step.
+    /// `c` are the model's learnt corrections.
     #[inline]
     pub fn step(
         &mut self,
@@ -177,11 +196,9 @@ impl ResidualGenerator {
         theta: f64,
         omega_r: f64,
         v: Dq,
-        dv: f64,
-        dphi: f64,
-        dr: f64,
-        inject: f64,
+        c: &Corrections,
     ) -> ResidualStep {
+        let (dv, dphi, inject) = (c.dead_time, c.flux, c.inject);
         let sc = crate::math::trig::sincos(theta);
         let mut x = self.x;
         let mut y_meas = None;
@@ -229,7 +246,7 @@ impl ResidualGenerator {
         }
         let omega_e = self.np * omega_r;
         // The resistance and back-EMF errors as voltages of the model input.
-        let r_extra = self.dr + dr;
+        let r_extra = self.dr + c.resistance;
         let mut u = Dq {
             d: v.d - r_extra * x.d,
             q: v.q - r_extra * x.q - omega_e * dphi,
@@ -241,7 +258,7 @@ impl ResidualGenerator {
             },
             None => u,
         };
-        let mut s_measured = None;
+        let mut regressors = None;
         if self.primed && self.dead_time {
             let unit: AlphaBeta = self.dead.error(x_ab.0, x_ab.1);
             let sc_mid = rotate(sc, omega_e * self.half_h);
@@ -252,7 +269,10 @@ impl ResidualGenerator {
                 let sm = park(self.dead.error(ia, ib), sc_mid);
                 u_measured.d += dv * sm.d;
                 u_measured.q += dv * sm.q;
-                s_measured = Some(sm);
+                if let Some(yp) = self.last_y {
+                    let (pa, pb) = dq_to_ab(yp, sc);
+                    regressors = Some((park(self.dead.error(pa, pb), sc_mid), yp));
+                }
             } else {
                 u_measured = u;
             }
@@ -265,8 +285,9 @@ impl ResidualGenerator {
             y: y_meas,
             u,
             u_measured,
-            s_measured,
+            regressors,
         };
+        self.last_y = y_meas;
         if self.primed {
             self.x = self.model.predict(x, u, omega_e);
         }

@@ -621,10 +621,19 @@ fn an_undeclared_dead_time_is_learnt_and_raises_nothing_nor_masks_a_fault() {
         };
         let ramp = move |t: f64| (if t < 0.02 { 0.0 } else { i }, w);
         let s = run_with_model(spec, undeclared, ramp, fault, (0.6, 0.8), 1.0, |_| false);
-        std::println!("undeclared {fault:?}: ratio {:?} free {:?} {:?}", s.max_ratio_fault, s.max_ratio_free, s.events);
+        std::println!(
+            "undeclared {fault:?}: ratio {:?} free {:?} {:?}",
+            s.max_ratio_fault,
+            s.max_ratio_free,
+            s.events
+        );
         let began: Vec<_> = s.events.iter().filter(|e| e.2).collect();
         assert_eq!(began.len(), 1, "{fault:?}: {:?}", s.events);
         assert_eq!(began[0].0, target);
-        assert!((0.6..0.65).contains(&began[0].1), "{fault:?} at {}", began[0].1);
+        assert!(
+            (0.6..0.65).contains(&began[0].1),
+            "{fault:?} at {}",
+            began[0].1
+        );
     }
 }

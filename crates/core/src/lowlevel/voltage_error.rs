@@ -35,7 +35,9 @@
 //! varying misfit) and the innovation beyond the estimate's own spread, `(|ē|² − tr(Ā P Āᵀ))/2`
 //! (a misfit of the model: a block the model cannot explain must not pull the estimates; a
 //! misfit at 15 A of a cruise once set the resistance 29 % low, which showed at 300 A), rising
-//! at once and decaying over 50 ms; and forgetting `λ` of time constant
+//! at once and decaying over 50 ms from the dead-time prior's variance (the first blocks of a
+//! run, a speed controller's start-up among them, once set a 3 % weak magnet at +4 % for good);
+//! and forgetting `λ` of time constant
 //! `lowlevel.inverter.memory` (slow changes, a warming magnet, are followed). The estimates are
 //! clamped to `0 ≤ Δv̂ ≤ Δv_max`, `|Δφ̂| ≤ c_φ φ_m`, `|ΔR̂| ≤ 2 c_R R`.
 //!
@@ -49,7 +51,9 @@
 //! The resistance error lies along the current like the dead time; the two part by the
 //! current's magnitude (a constant voltage against a proportional one). Without it, a lab
 //! motor's 10 % warm winding at its start-up current was learnt as twice the dead time, which
-//! showed at the lower current after the start.
+//! showed at the lower current after the start. The flux enters the fit at every speed: a
+//! first form left it out below 5 % of `v_dc` of back-EMF, and the fit then took a 3 % weak
+//! magnet's 0.27 V at 126 rad/s for 0.2 V less dead time, which a torque reversal doubled.
 //!
 //! What it does not learn: a phase-sensor offset is a vector turning at `ω_e` in the rotor
 //! frame and averages out over the electrical periods of the memory; a gain fault's constant
@@ -63,6 +67,14 @@ use crate::math::park::Dq;
 
 /// Samples per block of the least-squares fit (1 ms at 20 kHz).
 pub const BLOCK: u32 = 20;
+
+/// The fit takes samples whose current exceeds this many dead-time bands. Below, a phase is in
+/// the band much of the period, where the dead-time vector is steep (`Δv_dt / i_b`, 1.2 Ω on
+/// the AC6 inverter) and a current sensor's calibration offset moves it (0.4 A: 0.4 V). At
+/// twice the band, a cruise at 10-25 A once set the dead time 9 % low and a 3 % weak magnet at
+/// +4 %, which a torque reversal showed as a position fault; at four bands a phase is in the
+/// band a sixth of the period.
+pub const FIT_BANDS: f64 = 4.0;
 
 /// Number of estimated parameters: dead time, flux, resistance.
 const N: usize = 3;
@@ -88,11 +100,9 @@ pub struct VoltageErrorSettings {
     pub resistance_floor: f64,
     /// Memory of the fit, s (0: no learning; the declared values are used as they are).
     pub memory: f64,
-    /// Smallest electrical speed at which the flux enters the fit, rad/s.
-    pub omega_min: f64,
     /// Hold after the last flag, s.
     pub hold_time: f64,
-    /// The dead-time current band, A (the fit takes samples above twice the band).
+    /// The dead-time current band, A (the fit takes samples above [`FIT_BANDS`] of it).
     pub band: f64,
 }
 
@@ -143,13 +153,13 @@ pub struct VoltageErrorLearner {
     n: u32,
     /// Mean `e` of the last block (for the noise estimate).
     last_e: Option<Dq>,
-    /// `σ_b²` estimate, V² (0 until the first two blocks).
+    /// `σ_b²` estimate, V²; it starts at the dead-time prior's variance, so that the first
+    /// blocks (a start-up transient, a few noisy samples) cannot outweigh the later ones.
     noise: f64,
     noise_k: f64,
     lambda: f64,
     learning: bool,
-    omega_min: f64,
-    /// `(2 band)²`, A².
+    /// `(FIT_BANDS band)²`, A².
     i_min_sq: f64,
     /// Regressor columns at the start of the step in progress (if informative).
     start: Option<[[f64; 2]; N]>,
@@ -172,7 +182,11 @@ impl VoltageErrorLearner {
             theta: [s.declared, 0.0, 0.0],
             theta0: [s.declared, 0.0, 0.0],
             prior: var.map(|v| 1.0 / v),
-            max: [s.max.max(s.declared), s.flux_sigma, 2.0 * s.resistance_sigma],
+            max: [
+                s.max.max(s.declared),
+                s.flux_sigma,
+                2.0 * s.resistance_sigma,
+            ],
             floor: [s.dead_time_floor, s.flux_floor, s.resistance_floor],
             info: [0.0; 6],
             rhs: [0.0; N],
@@ -181,7 +195,7 @@ impl VoltageErrorLearner {
             sum_z: [0.0; 2],
             n: 0,
             last_e: None,
-            noise: 0.0,
+            noise: var[0],
             noise_k: 1.0 - libm::exp(-f64::from(BLOCK) * h / 0.05),
             lambda: if learning {
                 libm::exp(-f64::from(BLOCK) * h / s.memory)
@@ -189,8 +203,7 @@ impl VoltageErrorLearner {
                 1.0
             },
             learning,
-            omega_min: s.omega_min,
-            i_min_sq: 4.0 * s.band * s.band,
+            i_min_sq: (FIT_BANDS * s.band) * (FIT_BANDS * s.band),
             start: None,
             hold_steps: if hold.is_finite() {
                 hold.clamp(0.0, 1e9) as u32
@@ -255,26 +268,21 @@ impl VoltageErrorLearner {
 
     /// One step with the voltage balance `e` of the step just completed (V, rotor frame,
     /// [`super::position::PositionResidual::balance`]), and for the step that begins now the
-    /// dead-time vector `s` of 1 V per phase at the measured current `y` (A) and the electrical
-    /// speed `omega_e` (rad/s); `None` where a value is missing (nothing is learnt from a
-    /// balance whose start had none).
+    /// regressors `(s, y)`: the dead-time vector of 1 V per phase and the current it belongs to
+    /// (A), from a sample whose noise is not in the balance
+    /// ([`super::residual::ResidualStep::regressors`]), and the electrical speed `omega_e`
+    /// (rad/s); `None` where a value is missing (nothing is learnt from a balance whose start
+    /// had none).
     #[inline]
-    pub fn update(&mut self, e: Option<Dq>, s: Option<Dq>, y: Option<Dq>, omega_e: f64) {
+    pub fn update(&mut self, e: Option<Dq>, regressors: Option<(Dq, Dq)>, omega_e: f64) {
         if !self.learning {
             return;
         }
         let start = self.start.take();
-        // Inside twice the band the phases cross it often and the dead-time vector is steep
-        // (`Δv_dt / i_b`, 1.2 Ω on the AC6): nothing is fitted there (the flux drifted by half
-        // its error over 70 ms at zero current and speed).
-        if let (Some(y), Some(s)) = (y, s) {
+        // Nothing is fitted near the band ([`FIT_BANDS`]).
+        if let Some((s, y)) = regressors {
             if y.d * y.d + y.q * y.q >= self.i_min_sq {
-                let w = if libm::fabs(omega_e) >= self.omega_min {
-                    omega_e
-                } else {
-                    0.0
-                };
-                self.start = Some([[-s.d, -s.q], [0.0, w], [y.d, y.q]]);
+                self.start = Some([[-s.d, -s.q], [0.0, omega_e], [y.d, y.q]]);
             }
         }
         if self.held > 0 {
@@ -331,11 +339,9 @@ impl VoltageErrorLearner {
         }
         self.last_e = Some(e);
         let mut spread = 0.0;
-        for row in 0..2 {
-            for i in 0..N {
-                for j in 0..N {
-                    spread += a[i][row] * a[j][row] * self.p[sym(i, j)];
-                }
+        for (i, ci) in a.iter().enumerate() {
+            for (j, cj) in a.iter().enumerate() {
+                spread += (ci[0] * cj[0] + ci[1] * cj[1]) * self.p[sym(i, j)];
             }
         }
         let innovation = 0.5 * (e.d * e.d + e.q * e.q - spread);
@@ -424,7 +430,6 @@ mod tests {
             resistance_sigma: 0.2 * 8.3e-3,
             resistance_floor: 0.05 * 8.3e-3,
             memory: 10.0,
-            omega_min: 200.0,
             hold_time: 0.01,
             band: 5.0,
         }
@@ -459,7 +464,7 @@ mod tests {
                     q: -ev * s0.q + w0 * (dphi - l.flux()) + er * y0.q + m,
                 }
             });
-            l.update(e, Some(s), Some(y), w);
+            l.update(e, Some((s, y)), w);
             prev = Some((y, s, w));
         }
     }
@@ -487,7 +492,11 @@ mod tests {
         feed(&mut l, 20_000, [5.76, dphi, 0.1 * 8.3e-3], 1.5, motoring);
         assert!((l.dead_time() - 5.76).abs() < 0.1, "{}", l.dead_time());
         assert!((l.flux() - dphi).abs() < 0.1 * dphi.abs(), "{}", l.flux());
-        assert!((l.resistance() - 0.1 * 8.3e-3).abs() < 0.2 * 0.1 * 8.3e-3, "{}", l.resistance());
+        assert!(
+            (l.resistance() - 0.1 * 8.3e-3).abs() < 0.2 * 0.1 * 8.3e-3,
+            "{}",
+            l.resistance()
+        );
         let [a, b, _] = l.unlearnt();
         assert!(a < 0.05 && b < 0.2, "{a} {b}");
         assert!(l.uncertainty().dead_time < 0.1 * 5.76 + 0.05 * 8.64);
@@ -513,10 +522,10 @@ mod tests {
         l.hold(true);
         feed(&mut l, 150, [-100.0, -1.0, 0.0], 0.1, motoring);
         assert_eq!((l.dead_time(), l.flux(), l.unlearnt()), before);
-        // Below twice the band and below ω_min nothing is learnt.
+        // Below FIT_BANDS bands nothing is learnt.
         let mut m = VoltageErrorLearner::new(&settings(2.0, 8.64), 50e-6);
         feed(&mut m, 2_000, [5.0, 0.0, 0.0], 0.1, |_| {
-            (Dq { d: 0.0, q: 9.0 }, Dq { d: 0.0, q: -1.0 }, 100.0)
+            (Dq { d: 0.0, q: 19.0 }, Dq { d: 0.0, q: -1.0 }, 100.0)
         });
         assert_eq!((m.dead_time(), m.unlearnt()), (2.0, [1.0; 3]));
     }
@@ -530,6 +539,9 @@ mod tests {
         let mut l = VoltageErrorLearner::new(&s, 50e-6);
         feed(&mut l, 1_000, [0.0; 3], 0.1, motoring);
         assert!(!l.learning());
-        assert_eq!((l.dead_time(), l.flux(), l.unlearnt()), (5.76, 0.0, [1.0; 3]));
+        assert_eq!(
+            (l.dead_time(), l.flux(), l.unlearnt()),
+            (5.76, 0.0, [1.0; 3])
+        );
     }
 }

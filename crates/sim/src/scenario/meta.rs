@@ -1,7 +1,12 @@
 //! `meta.toml` of a recording folder (`spec/channels.md`): the hardware tables of a scenario
 //! (`[vehicle]`, `[motor]`, `[diagnosis]`), the angle convention of `theta`, the voltage delay,
 //! and extensions: `scenario` (the name of the run that was recorded), `[rates]` (nominal log
-//! rates, Hz) and `[channels]` (a channel map for logs whose names differ from ours).
+//! rates, Hz), `[channels]` (a channel map for logs whose names differ from ours) and
+//! `[inverter]` (what lies between the logged `vd`, `vq` and the winding: [`Inverter`]).
+//!
+//! A recording never inherits our plant's inverter: without `[inverter]` (and without a
+//! `dead_time` under `[motor]`, which older recordings used), the drive's dead time is unknown
+//! and the low level learns it from 0 ([`Inverter::Unknown`]).
 
 use super::error::{Lines, ScenarioError};
 use super::raw::{RawOverrides, RawRates};
@@ -46,6 +51,38 @@ enum RawChannel {
     },
 }
 
+/// The inverter of a recording's drive as its `meta.toml` declares it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Inverter {
+    /// Declared: `vd`, `vq` reach the winding less the dead-time error of these values
+    /// (`dead_time = 0`: an ideal inverter, or a controller that logs the compensated voltage).
+    Declared {
+        /// Dead time, s.
+        dead_time: f64,
+        /// Switching frequency, Hz (the motor preset's unless given).
+        switching_frequency: Option<f64>,
+        /// DC-link voltage, V (the motor preset's unless given).
+        v_dc: Option<f64>,
+        /// Current band of the dead-time error, A (the motor preset's unless given).
+        current_band: Option<f64>,
+    },
+    /// Not declared: learnt online from 0 (`wheeldiag_core::lowlevel::voltage_error`).
+    Unknown,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInverter {
+    #[serde(default)]
+    dead_time: Option<Spanned<f64>>,
+    #[serde(default)]
+    switching_frequency: Option<Spanned<f64>>,
+    #[serde(default)]
+    v_dc: Option<Spanned<f64>>,
+    #[serde(default)]
+    current_band: Option<Spanned<f64>>,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawMeta {
@@ -67,6 +104,8 @@ struct RawMeta {
     rates: Option<RawRates>,
     #[serde(default)]
     channels: Option<BTreeMap<String, Spanned<RawChannel>>>,
+    #[serde(default)]
+    inverter: Option<Spanned<RawInverter>>,
 }
 
 /// A validated `meta.toml`.
@@ -90,6 +129,8 @@ pub struct Meta {
     pub rates: Option<Rates>,
     /// `[channels]`: our channel name → the log's.
     pub channels: BTreeMap<String, ChannelSource>,
+    /// `[inverter]`, or a `dead_time` under `[motor]`; [`Inverter::Unknown`] if neither.
+    pub inverter: Inverter,
 }
 
 /// Parses and validates a `meta.toml`.
@@ -181,6 +222,22 @@ pub fn parse_meta(src: &str) -> Result<Meta, ScenarioError> {
             },
         );
     }
+    let inverter = match raw.inverter {
+        Some(t) => inverter(&v, t)?,
+        None => match motor.overrides.iter().find(|o| o.key == "dead_time") {
+            Some(o) => Inverter::Declared {
+                dead_time: o
+                    .value
+                    .as_float()
+                    .or_else(|| o.value.as_integer().map(|i| i as f64))
+                    .unwrap_or(0.0),
+                switching_frequency: None,
+                v_dc: None,
+                current_band: None,
+            },
+            None => Inverter::Unknown,
+        },
+    };
     Ok(Meta {
         kind,
         park,
@@ -191,6 +248,56 @@ pub fn parse_meta(src: &str) -> Result<Meta, ScenarioError> {
         diagnosis,
         rates,
         channels,
+        inverter,
+    })
+}
+
+/// Validates `[inverter]`: every value finite, `dead_time ≥ 0` (required), the others `> 0`,
+/// and `dead_time · switching_frequency < 0.5` when both are given.
+fn inverter(v: &Validator<'_>, t: Spanned<RawInverter>) -> Result<Inverter, ScenarioError> {
+    let header = v.line(&t);
+    let t = t.into_inner();
+    let num = |x: &Option<Spanned<f64>>, key: &str, zero_ok: bool| match x {
+        None => Ok(None),
+        Some(s) => {
+            let val = *s.get_ref();
+            if val.is_finite() && (val > 0.0 || (zero_ok && val == 0.0)) {
+                Ok(Some(val))
+            } else {
+                let rule = if zero_ok { ">= 0" } else { "> 0" };
+                Err(v.err(s, key, format!("must be finite and {rule}, got {val}")))
+            }
+        }
+    };
+    let dead_time = num(&t.dead_time, "inverter.dead_time", true)?.ok_or_else(|| {
+        ScenarioError::new(
+            Some(header),
+            "inverter.dead_time",
+            "is required in [inverter] (0 for an ideal inverter; leave out [inverter] if unknown)",
+        )
+    })?;
+    let switching_frequency = num(
+        &t.switching_frequency,
+        "inverter.switching_frequency",
+        false,
+    )?;
+    if let (Some(f), Some(s)) = (switching_frequency, &t.dead_time) {
+        if dead_time * f >= 0.5 {
+            return Err(v.err(
+                s,
+                "inverter.dead_time",
+                format!(
+                    "times switching_frequency must be < 0.5, got {}",
+                    dead_time * f
+                ),
+            ));
+        }
+    }
+    Ok(Inverter::Declared {
+        dead_time,
+        switching_frequency,
+        v_dc: num(&t.v_dc, "inverter.v_dc", false)?,
+        current_band: num(&t.current_band, "inverter.current_band", false)?,
     })
 }
 
@@ -208,6 +315,56 @@ mod tests {
         assert_eq!(m.park, ParkConvention::QOnA);
         assert_eq!(m.motor.preset, "ac6-100kw-ipmsm");
         assert!(m.channels.is_empty());
+    }
+
+    #[test]
+    fn the_inverter_is_declared_by_its_table_or_a_motor_dead_time_and_else_unknown() {
+        let m = parse_meta("[motor]\npreset = \"ac6-100kw-ipmsm\"\n").unwrap();
+        assert_eq!(m.inverter, Inverter::Unknown);
+        let m = parse_meta("[inverter]\ndead_time = 0.0\n").unwrap();
+        assert_eq!(
+            m.inverter,
+            Inverter::Declared {
+                dead_time: 0.0,
+                switching_frequency: None,
+                v_dc: None,
+                current_band: None
+            }
+        );
+        let m = parse_meta(
+            "[inverter]\ndead_time = 2e-6\nswitching_frequency = 8000.0\nv_dc = 400.0\ncurrent_band = 3.0\n",
+        )
+        .unwrap();
+        assert_eq!(
+            m.inverter,
+            Inverter::Declared {
+                dead_time: 2e-6,
+                switching_frequency: Some(8000.0),
+                v_dc: Some(400.0),
+                current_band: Some(3.0)
+            }
+        );
+        let m = parse_meta("[motor]\ndead_time = 1e-6\n").unwrap();
+        assert!(matches!(m.inverter, Inverter::Declared { dead_time, .. } if dead_time == 1e-6));
+        for (src, key, line) in [
+            ("[inverter]\nv_dc = 300.0\n", "inverter.dead_time", 1),
+            ("\n[inverter]\ndead_time = -1.0\n", "inverter.dead_time", 3),
+            (
+                "[inverter]\ndead_time = 0.0\nv_dc = 0.0\n",
+                "inverter.v_dc",
+                3,
+            ),
+            (
+                "[inverter]\ndead_time = 1e-4\nswitching_frequency = 1e4\n",
+                "inverter.dead_time",
+                2,
+            ),
+        ] {
+            let e = parse_meta(src).unwrap_err();
+            assert_eq!((e.key.as_str(), e.line), (key, Some(line)), "{src}: {e}");
+        }
+        let e = parse_meta("[inverter]\ndead_time = 0.0\ndeadtime = 1.0\n").unwrap_err();
+        assert!(e.message.contains("deadtime"), "{e}");
     }
 
     #[test]
