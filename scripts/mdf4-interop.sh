@@ -49,7 +49,8 @@ if [[ "${1:-}" == "--write-fixtures" ]]; then
 fi
 
 # The debug binaries (no-ops after `cargo test --workspace`, which builds both).
-cargo build --quiet --locked -p wheeldiag --bin wheeldiag --example log_dump
+cargo build --quiet --locked -p wheeldiag --bin wheeldiag
+cargo build --quiet --locked -p wheeldiag-logs --example log_dump
 BIN="$CARGO_TARGET_DIR/debug"
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/wheeldiag-mdf4-interop.XXXXXX")"
 trap 'rm -rf "$WORK"' EXIT

@@ -16,7 +16,7 @@ mismatch:
 3. wheeldiag -> asammdf: `simulate --record --format mf4` of the same scenario; asammdf must
    read the values of the CSV recording, with `t` as the master channel.
 
-`--write-fixtures DIR` writes the small test fixtures of crates/wheeldiag/tests (check 1's
+`--write-fixtures DIR` writes the small test fixtures of crates/logs/tests (check 1's
 layout, 64 rows) instead.
 """
 

@@ -4,8 +4,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
-use wheeldiag::log::RowSource;
-use wheeldiag::log::csv::CsvSource;
+use wheeldiag_logs::RowSource;
+use wheeldiag_logs::csv::CsvSource;
 
 fuzz_target!(|data: &[u8]| {
     let size = Some(data.len() as u64);

@@ -5,8 +5,8 @@
 use libfuzzer_sys::fuzz_target;
 use std::io::Cursor;
 use std::path::Path;
-use wheeldiag::log::RowSource;
-use wheeldiag::log::mf4::Mf4Source;
+use wheeldiag_logs::RowSource;
+use wheeldiag_logs::mf4::Mf4Source;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(mut src) = Mf4Source::from_reader(Cursor::new(data), Path::new("fuzz.mf4")) else {

@@ -5,8 +5,8 @@
 
 use libfuzzer_sys::fuzz_target;
 use std::path::Path;
-use wheeldiag::log::RowSource;
-use wheeldiag::log::parquet::ParquetSource;
+use wheeldiag_logs::RowSource;
+use wheeldiag_logs::parquet::ParquetSource;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(mut src) = ParquetSource::from_bytes(data.to_vec(), Path::new("fuzz.parquet")) else {

@@ -21,9 +21,9 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wheeldiag::diagnose::{DiagnoseConfig, execute};
-use wheeldiag::log::{self, Format};
 use wheeldiag::record::Recorder;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_logs::{self as log, Format};
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace, run};
 
 /// Default recording length per format, minutes: an hour where the disk holds it.

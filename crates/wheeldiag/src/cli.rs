@@ -32,7 +32,7 @@ pub enum Command {
         record: bool,
         /// Format of the recorded logs.
         #[arg(long, value_enum, default_value = "csv", requires = "record")]
-        format: crate::log::Format,
+        format: LogFormat,
         /// Skip the PNG plots.
         #[arg(long)]
         no_plots: bool,
@@ -75,6 +75,27 @@ pub enum Command {
     },
 }
 
+/// A log format of `--format` (the formats of [`wheeldiag_logs::Format`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogFormat {
+    /// Comma-separated values with a header row (`.csv`).
+    Csv,
+    /// Apache Parquet (`.parquet`).
+    Parquet,
+    /// ASAM MDF 4 (`.mf4`).
+    Mf4,
+}
+
+impl From<LogFormat> for wheeldiag_logs::Format {
+    fn from(f: LogFormat) -> Self {
+        match f {
+            LogFormat::Csv => wheeldiag_logs::Format::Csv,
+            LogFormat::Parquet => wheeldiag_logs::Format::Parquet,
+            LogFormat::Mf4 => wheeldiag_logs::Format::Mf4,
+        }
+    }
+}
+
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     match cli.command {
@@ -85,7 +106,7 @@ pub fn run(cli: Cli) -> Result<()> {
             format,
             no_plots,
         } => {
-            let record = record.then_some(format);
+            let record = record.then_some(format.into());
             let cfg =
                 crate::simulate::SimulateConfig::new(&scenario, out.as_deref(), record, !no_plots)?;
             let report = crate::simulate::execute(&cfg)?;

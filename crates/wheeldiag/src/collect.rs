@@ -2,13 +2,13 @@
 //! commands) and, with `--record`, the measurement logs; keeps decimated columns for the plots.
 
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
-use crate::log::Format;
 use crate::record::Recorder;
 use crate::table::Table;
 use anyhow::Result;
 use std::ops::ControlFlow;
 use std::path::Path;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_logs::Format;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
 use wheeldiag_sim::scenario::{Scenario, ScenarioKind};
 

@@ -12,7 +12,7 @@
 //!   scored by [`score`] (the scoring rules of spec/diagnosis-output.md);
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md);
 //! - [`plot`]: figures on plotters with an embedded font;
-//! - [`log`]: measurement logs (CSV, Parquet, MDF4) as streams of named rows;
+//! - measurement logs (CSV, Parquet, MDF4) are the `wheeldiag-logs` crate;
 //! - [`output`], [`table`]: atomic output folders, trace tables.
 
 pub mod campaign;
@@ -22,7 +22,6 @@ pub mod diagnose;
 pub mod diagnose_run;
 pub mod diagnosis;
 pub mod figures;
-pub mod log;
 pub mod output;
 pub mod paper;
 pub mod plot;

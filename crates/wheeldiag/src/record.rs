@@ -1,11 +1,11 @@
 //! Measurement logs of `spec/channels.md` (`simulate --record`): `vehicle.EXT`, `motor_W.EXT`
-//! per wheel (or `motor_bench.EXT`) and `meta.toml`, in any format of [`crate::log`]. Values
-//! are written exactly, so a replay reads back the very samples the live diagnoser saw.
+//! per wheel (or `motor_bench.EXT`) and `meta.toml`, in any format of [`wheeldiag_logs`].
+//! Values are written exactly, so a replay reads back the very samples the live diagnoser saw.
 
-use crate::log::{self, Format, RowSink};
 use anyhow::{Context, Result};
 use std::path::Path;
 use wheeldiag_core::{MotorSample, VehicleSample};
+use wheeldiag_logs::{self as log, Format, RowSink};
 
 /// Vehicle log columns, in order.
 pub const VEHICLE_COLUMNS: [&str; 15] = [

@@ -1,7 +1,7 @@
-//! Replay of a recording folder (`spec/channels.md`): its logs, in any format of [`crate::log`],
-//! streamed and merged by time into the sample order of a live run (at one instant the vehicle
-//! sample first, then the motors in wheel order), with the channel map and unit scales of
-//! `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser as missing
+//! Replay of a recording folder (`spec/channels.md`): its logs, in any format of
+//! [`wheeldiag_logs`], streamed and merged by time into the sample order of a live run (at one
+//! instant the vehicle sample first, then the motors in wheel order), with the channel map and
+//! unit scales of `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser as missing
 //! (`NaN`) samples at the log's nominal rate, never interpolated; time that does not increase is
 //! an error naming the file and row.
 //!
@@ -9,7 +9,6 @@
 //! motor's [`MotorLane`] there (the low level, its trace); the merge on the caller's thread
 //! sees the vehicle rows and only what the lanes return, in the same time order.
 
-use crate::log::{self, Format, LogError, RowSource};
 use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
 use anyhow::{Context, Result, anyhow, bail};
 use std::collections::{BTreeMap, VecDeque};
@@ -17,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
+use wheeldiag_logs::{self as log, Format, LogError, RowSource};
 use wheeldiag_sim::scenario::{ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta};
 
 /// A gap longer than this many nominal periods is filled with missing samples.

@@ -4,7 +4,6 @@
 use crate::collect::Collector;
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::diagnosis::DiagnosisFile;
-use crate::log::Format;
 use crate::output::OutputDir;
 use anyhow::{Context, Result, anyhow};
 use std::path::{Path, PathBuf};
@@ -12,6 +11,7 @@ use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
 use wheeldiag_core::motor::MotorModel;
 use wheeldiag_core::vehicle::VehicleModelParams;
+use wheeldiag_logs::Format;
 use wheeldiag_sim::run::{RunSummary, run};
 use wheeldiag_sim::scenario::{Scenario, ScenarioKind, parse};
 use wheeldiag_sim::setup::Setup;

@@ -2,10 +2,10 @@
 //! memory for the plots (at most about [`KEEP_ROWS`] rows, so memory stays flat however long
 //! the run).
 
-use crate::log::RowSink;
-use crate::log::csv::CsvSink;
 use anyhow::Result;
 use std::path::Path;
+use wheeldiag_logs::RowSink;
+use wheeldiag_logs::csv::CsvSink;
 
 /// Rows kept in memory for plotting, at most (about).
 pub const KEEP_ROWS: u64 = 40_000;

@@ -2,7 +2,7 @@
 //! `--write-fixtures`), corrupt files, and random mutations of valid files.
 
 use super::*;
-use crate::log::{LogError, RowSink, RowSource};
+use crate::{LogError, RowSink, RowSource};
 use rand::{Rng, RngExt, SeedableRng};
 use std::io::Cursor;
 use std::path::Path;
@@ -125,12 +125,12 @@ fn files_go_through_log_create_and_log_open() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("motor_fl.mf4");
     let want = rows(300);
-    let mut sink = crate::log::create(&path, &COLUMNS).unwrap();
+    let mut sink = crate::create(&path, &COLUMNS).unwrap();
     for r in &want {
         sink.write_row(r).unwrap();
     }
     sink.finish().unwrap();
-    let mut src = crate::log::open(&path).unwrap();
+    let mut src = crate::open(&path).unwrap();
     assert_eq!(src.rows_hint(), Some(300));
     let mut got = Vec::new();
     let mut row = [0.0; 4];
@@ -140,7 +140,7 @@ fn files_go_through_log_create_and_log_open() {
     assert_same(&got, &want);
     // Same rows, same bytes.
     let again = dir.join("again.mf4");
-    let mut sink = crate::log::create(&again, &COLUMNS).unwrap();
+    let mut sink = crate::create(&again, &COLUMNS).unwrap();
     for r in &want {
         sink.write_row(r).unwrap();
     }
@@ -177,15 +177,15 @@ fn files_written_by_asammdf_read_with_its_values_uncompressed_deflate_and_transp
     let fixtures: [(&str, &[u8]); 3] = [
         (
             "c0",
-            include_bytes!("../../../tests/fixtures/asammdf_types_c0.mf4"),
+            include_bytes!("../../tests/fixtures/asammdf_types_c0.mf4"),
         ),
         (
             "c1",
-            include_bytes!("../../../tests/fixtures/asammdf_types_c1.mf4"),
+            include_bytes!("../../tests/fixtures/asammdf_types_c1.mf4"),
         ),
         (
             "c2",
-            include_bytes!("../../../tests/fixtures/asammdf_types_c2.mf4"),
+            include_bytes!("../../tests/fixtures/asammdf_types_c2.mf4"),
         ),
     ];
     for (name, bytes) in fixtures {
@@ -363,9 +363,9 @@ fn thousands_of_random_mutations_never_panic_nor_hang() {
         seeds.push(write_mem(&data, opts, Some(1000)));
     }
     seeds.extend([
-        include_bytes!("../../../tests/fixtures/asammdf_types_c0.mf4").to_vec(),
-        include_bytes!("../../../tests/fixtures/asammdf_types_c1.mf4").to_vec(),
-        include_bytes!("../../../tests/fixtures/asammdf_types_c2.mf4").to_vec(),
+        include_bytes!("../../tests/fixtures/asammdf_types_c0.mf4").to_vec(),
+        include_bytes!("../../tests/fixtures/asammdf_types_c1.mf4").to_vec(),
+        include_bytes!("../../tests/fixtures/asammdf_types_c2.mf4").to_vec(),
     ]);
     let (mut ok, mut bad) = (0, 0);
     for n in 0..4000 {

@@ -7,7 +7,7 @@
 //! The bytes depend on the rows only (the file's start time is 0), so runs are reproducible.
 
 use super::zip;
-use crate::log::{LogError, RowSink};
+use crate::{LogError, RowSink};
 use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};

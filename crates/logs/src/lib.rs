@@ -1,7 +1,16 @@
-//! Measurement logs in any of the formats of `spec/channels.md` (CSV, Parquet, MDF4, behind the
-//! same two traits): a log is a stream of rows of named `f64` channels, each a finite number or
-//! `NaN` where a sample is missing (an infinity in a file reads as missing). Readers stream
-//! (constant memory whatever the log's length); writers append row by row.
+//! wheeldiag-logs: measurement logs in any of the formats of `spec/channels.md` (CSV, Parquet,
+//! MDF4, behind the same two traits): a log is a stream of rows of named `f64` channels, each a
+//! finite number or `NaN` where a sample is missing (an infinity in a file reads as missing).
+//! Readers stream (constant memory whatever the log's length); writers append row by row. No
+//! diagnosis here: the session crate maps these rows onto samples.
+//!
+//! - [`open`], [`create`]: a log by its extension ([`Format`]), as a [`RowSource`] or
+//!   [`RowSink`]; every error is a [`LogError`] naming the file;
+//! - [`csv`]: CSV with a header row, shortest round-trip numbers;
+//! - [`mf4`]: ASAM MDF 4 (sorted, optionally deflate-compressed data blocks);
+//! - `parquet` (feature `parquet`, on by default): Apache Parquet through the arrow reader and
+//!   writer; without the feature `.parquet` files give [`LogError::Unsupported`];
+//! - `robustness_tests`: damaged files of every format are refused, never a panic.
 
 pub mod csv;
 pub mod mf4;
@@ -13,7 +22,7 @@ mod robustness_tests;
 use std::path::{Path, PathBuf};
 
 /// A log format, chosen by file extension.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
     /// Comma-separated values with a header row (`.csv`).
     Csv,

@@ -6,7 +6,7 @@
 //! Each format is one entry of [`FORMATS`]; add a format by adding its extension there.
 
 use std::path::PathBuf;
-use wheeldiag::log::{self, RowSink, RowSource};
+use wheeldiag_logs::{self as log, RowSink, RowSource};
 
 fn main() {
     divan::main();

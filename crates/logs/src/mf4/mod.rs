@@ -11,7 +11,7 @@
 //! - `blocks` (block headers, bounds checks), `data` (the data block stream), `decode`
 //!   (channel values and conversions), `zip` (deflate, transposition).
 //!
-//! A corrupt or truncated file is a [`crate::log::LogError::Malformed`] naming the file and what
+//! A corrupt or truncated file is a [`crate::LogError::Malformed`] naming the file and what
 //! is wrong; every size read from the file is checked against the file's length before it is
 //! used to allocate.
 

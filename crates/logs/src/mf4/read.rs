@@ -6,7 +6,7 @@
 use super::blocks::{Block, Blocks, Fault, ID_LEN, Visited, bad};
 use super::data::DataStream;
 use super::decode::{Conversion, Decoder, Raw, raw_layout};
-use crate::log::{LogError, RowSource};
+use crate::{LogError, RowSource};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};

@@ -28,7 +28,7 @@ impl From<std::io::Error> for Fault {
 
 /// `Err(Fault::Bad(format!(...)))`.
 macro_rules! bad {
-    ($($arg:tt)*) => { Err($crate::log::mf4::blocks::Fault::Bad(format!($($arg)*))) };
+    ($($arg:tt)*) => { Err($crate::mf4::blocks::Fault::Bad(format!($($arg)*))) };
 }
 pub(super) use bad;
 

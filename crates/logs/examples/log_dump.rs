@@ -1,9 +1,9 @@
-//! Prints a measurement log (any format of `wheeldiag::log`: `.csv`, `.parquet`, `.mf4`) as CSV
-//! on standard output, through `log::open`: a header of channel names, then one line per row,
-//! each value in Rust's shortest round-trip form (`NaN` for a missing sample), so that another
-//! tool can compare the values bit for bit. Used by scripts/mdf4-interop.sh.
+//! Prints a measurement log (any format of `wheeldiag_logs`: `.csv`, `.parquet`, `.mf4`) as
+//! CSV on standard output, through `wheeldiag_logs::open`: a header of channel names, then one
+//! line per row, each value in Rust's shortest round-trip form (`NaN` for a missing sample), so
+//! that another tool can compare the values bit for bit. Used by scripts/mdf4-interop.sh.
 //!
-//! `cargo run --example log_dump -- FILE`
+//! `cargo run -p wheeldiag-logs --example log_dump -- FILE`
 
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
@@ -15,7 +15,7 @@ fn main() -> Result<()> {
         .nth(1)
         .context("usage: log_dump FILE")?
         .into();
-    let mut src = wheeldiag::log::open(&path)?;
+    let mut src = wheeldiag_logs::open(&path)?;
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
     writeln!(out, "{}", src.columns().join(","))?;
