@@ -1,5 +1,5 @@
 //! Command-line arguments and dispatch. Raw arguments become a validated configuration
-//! (e.g. [`crate::simulate::SimulateConfig`]) before any work starts.
+//! (e.g. [`wheeldiag_session::simulate::SimulateConfig`]) before any work starts.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -107,9 +107,13 @@ pub fn run(cli: Cli) -> Result<()> {
             no_plots,
         } => {
             let record = record.then_some(format.into());
-            let cfg =
-                crate::simulate::SimulateConfig::new(&scenario, out.as_deref(), record, !no_plots)?;
-            let report = crate::simulate::execute(&cfg)?;
+            let cfg = wheeldiag_session::simulate::SimulateConfig::new(
+                &scenario,
+                out.as_deref(),
+                record,
+                !no_plots,
+            )?;
+            let report = wheeldiag_session::simulate::execute(&cfg, &draw_figures)?;
             if !cli.quiet {
                 let r = &report.run;
                 println!(
@@ -159,9 +163,13 @@ pub fn run(cli: Cli) -> Result<()> {
             map,
             no_plots,
         } => {
-            let cfg =
-                crate::diagnose::DiagnoseConfig::new(&recording, out.as_deref(), &map, !no_plots)?;
-            let report = crate::diagnose::execute(&cfg)?;
+            let cfg = wheeldiag_session::diagnose::DiagnoseConfig::new(
+                &recording,
+                out.as_deref(),
+                &map,
+                !no_plots,
+            )?;
+            let report = wheeldiag_session::diagnose::execute(&cfg, &draw_figures)?;
             if !cli.quiet {
                 let r = &report.replay;
                 println!(
@@ -187,8 +195,17 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// The plots of a run (`simulate`, `diagnose`).
+fn draw_figures(
+    scenario: &wheeldiag_sim::scenario::Scenario,
+    run: &wheeldiag_session::collect::Collector,
+    dir: &std::path::Path,
+) -> Result<Vec<PathBuf>, wheeldiag_session::BoxError> {
+    Ok(crate::figures::draw(scenario, run, dir)?)
+}
+
 /// Prints a diagnosis's events, one a line.
-fn print_events(d: &crate::diagnosis::DiagnosisFile) {
+fn print_events(d: &wheeldiag_session::diagnosis::DiagnosisFile) {
     for e in &d.events {
         println!(
             "  {:8.3} s  {}{}{}",

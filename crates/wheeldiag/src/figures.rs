@@ -1,11 +1,11 @@
 //! The plots of a simulation run: vehicle motion, wheels, torques, and each drive's currents
 //! and voltages, with the scenario's fault windows shaded.
 
-use crate::collect::Collector;
 use crate::plot::{Figure, Panel, Series, line_color, render_png};
-use crate::table::Table;
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
+use wheeldiag_session::collect::Collector;
+use wheeldiag_session::table::Table;
 use wheeldiag_sim::scenario::Scenario;
 
 const WIDTH: u32 = 1400;

@@ -46,7 +46,7 @@
 //! 5.4 rad/s² there plus c0 covers 3.5 σ; c1 covers a 5 % slope error of the tire fit (the
 //! Magic Formula's `K_x/F_z` changes by ~3 % over the wheel loads); cl covers steering
 //! transients (roll and load-transfer dynamics, not in eq. 8). Over the fault-free suite
-//! (crates/wheeldiag/tests/diagnosis/high.rs, seeds 1, 3, 11, 23, 42) the largest single-sample
+//! (crates/session/tests/diagnosis/high.rs, seeds 1, 3, 11, 23, 42) the largest single-sample
 //! `|r|/th` was 1.11 (r9) and no event was raised; the paper's RR torque loss at throttle 0.2
 //! reaches 2.2× the threshold. r5 (rad/s, input `v δ/l`): 0.02, 0.2, 1.0, 0.04; r6 (m/s², input
 //! `ΣT/(r m)`): 0.5, 0.15, 0.5, 1.0; r7 (m/s², input `v² δ/l`): 0.3, 0.2, 1.0, 0.8; r8 (m/s,

@@ -15,7 +15,6 @@
 
 use super::exec::Campaign;
 use super::sample::plan;
-use crate::simulate::SimulateConfig;
 use anyhow::{Result, anyhow};
 use rayon::prelude::*;
 use std::collections::VecDeque;
@@ -24,6 +23,7 @@ use std::ops::ControlFlow;
 use wheeldiag_core::integrated::{Diagnoser, DiagnoserConfig};
 use wheeldiag_core::residual::COUNT;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_session::simulate::SimulateConfig;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
 
 /// Residual groups sharing the false-alarm budget: r1-r12 and the low level.

@@ -5,9 +5,6 @@
 
 use super::sample::{RunPlan, fault_free_flags, plan};
 use super::spec::CampaignSpec;
-use crate::diagnose_run::{DiagnosisRun, TraceSpec};
-use crate::diagnosis::Event;
-use crate::simulate::SimulateConfig;
 use anyhow::{Result, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -17,6 +14,9 @@ use std::ops::ControlFlow;
 use wheeldiag_core::integrated::DiagnoserConfig;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
+use wheeldiag_session::diagnose_run::{DiagnosisRun, TraceSpec};
+use wheeldiag_session::diagnosis::Event;
+use wheeldiag_session::simulate::SimulateConfig;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
 use wheeldiag_sim::scenario::ScenarioKind;
 
@@ -225,12 +225,12 @@ pub struct ExecOptions {
 
 struct Multi {
     runs: Vec<DiagnosisRun>,
-    error: Option<anyhow::Error>,
+    error: Option<wheeldiag_session::Error>,
 }
 
 impl Multi {
-    fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
-        crate::collect::keep_error(&mut self.error, r)
+    fn keep(&mut self, r: Result<(), wheeldiag_logs::LogError>) -> ControlFlow<()> {
+        wheeldiag_session::collect::keep_error(&mut self.error, r.map_err(Into::into))
     }
 }
 
@@ -288,16 +288,17 @@ pub fn diagnose_variants(
                 };
                 c.diagnosis_run(&trace)
             })
-            .collect::<Result<_>>()?,
+            .collect::<Result<_, wheeldiag_session::Error>>()?,
         error: None,
     };
     wheeldiag_sim::run::run(&cfg.scenario, &cfg.setup, &mut multi)?;
     if let Some(e) = multi.error.take() {
-        return Err(e);
+        return Err(e.into());
     }
     let mut out = BTreeMap::new();
     for (v, d) in run_variants.iter().zip(multi.runs.iter_mut()) {
-        let file = crate::diagnosis::DiagnosisFile::new(&s.name, s.duration, d.finish()?);
+        let file =
+            wheeldiag_session::diagnosis::DiagnosisFile::new(&s.name, s.duration, d.finish()?);
         out.insert(v.as_str().to_string(), file.events);
     }
     if variants.contains(&Variant::LowOnly) {

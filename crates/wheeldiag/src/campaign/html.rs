@@ -7,12 +7,12 @@ use super::exec::{Campaign, RunRecord, Shard, Variant};
 use super::metrics::{Metrics, VariantMetrics};
 use super::spec::{families, family};
 use crate::plot::{Figure, Panel, Series, render_png_bytes};
-use crate::score::score;
 use anyhow::{Context, Result};
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use wheeldiag_session::score::score;
 
 const TEMPLATE: &str = include_str!("../../templates/campaign.html");
 
@@ -170,11 +170,11 @@ fn confusion(m: &VariantMetrics) -> (Vec<String>, Vec<Row>) {
 fn delay_figure(records: &[RunRecord]) -> Result<Option<String>> {
     let mut by_family: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for r in records.iter().filter(|r| r.error.is_none()) {
-        let faults: Vec<crate::score::InjectedFault> = r
+        let faults: Vec<wheeldiag_session::score::InjectedFault> = r
             .plan
             .faults
             .iter()
-            .map(|f| crate::score::InjectedFault {
+            .map(|f| wheeldiag_session::score::InjectedFault {
                 target: f.target.clone(),
                 start: f.start,
                 end: f.end,

@@ -1,5 +1,5 @@
 //! Campaign metrics (`metrics.json`), scored by the rules of spec/diagnosis-output.md through
-//! [`crate::score`]. Definitions:
+//! [`wheeldiag_session::score`]. Definitions:
 //!
 //! - `faults`: injected faults of the runs that ran; `detection_rate` = detected / faults;
 //!   `isolation_accuracy` = isolated / detected (of the faults caught, the share named
@@ -18,9 +18,9 @@
 
 use super::exec::{RunRecord, Variant};
 use super::spec::family;
-use crate::score::{InjectedFault, RunScore, score};
 use serde::Serialize;
 use std::collections::BTreeMap;
+use wheeldiag_session::score::{InjectedFault, RunScore, score};
 
 /// The schema id of `metrics.json`.
 pub const SCHEMA: &str = "wheeldiag.campaign-metrics.v1";
@@ -227,7 +227,8 @@ fn excused_time(faults: &[InjectedFault], duration: f64) -> f64 {
         .map(|f| {
             (
                 f.start,
-                (f.end.unwrap_or(duration) + crate::score::FALSE_ALARM_MARGIN).min(duration),
+                (f.end.unwrap_or(duration) + wheeldiag_session::score::FALSE_ALARM_MARGIN)
+                    .min(duration),
             )
         })
         .collect();
@@ -474,7 +475,7 @@ pub fn metrics(name: &str, seed: u64, records: &[RunRecord]) -> Metrics {
 mod tests {
     use super::*;
     use crate::campaign::sample::{PlannedFault, RunPlan};
-    use crate::diagnosis::Event;
+    use wheeldiag_session::diagnosis::Event;
 
     fn ev(fault: &str, at: f64) -> Event {
         Event {

@@ -16,11 +16,11 @@ pub mod metrics;
 pub mod sample;
 pub mod spec;
 
-use crate::output::OutputDir;
 use anyhow::{Context, Result, anyhow};
 use exec::{Campaign, ExecOptions, RunRecord, Shard};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use wheeldiag_session::output::OutputDir;
 
 /// What a finished campaign (or merge) did.
 #[derive(Debug)]

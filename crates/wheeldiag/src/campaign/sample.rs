@@ -366,7 +366,7 @@ mod tests {
             let p = plan(&s, i, i % 5 == 0);
             assert_eq!(p.faults.is_empty(), i % 5 == 0);
             let text = p.scenario_toml(&s, Some(&nominal));
-            let (sc, _) = crate::simulate::scenario_from_text(&text, "run")
+            let (sc, _) = wheeldiag_session::simulate::scenario_from_text(&text, "run")
                 .unwrap_or_else(|e| panic!("{e}\n{text}"));
             assert_eq!(sc.faults.len(), p.faults.len());
             for f in &p.faults {

@@ -5,17 +5,13 @@
 //!
 //! The page shows, per experiment: the scenario's description, the injected faults, the
 //! diagnosed events of `diagnosis.json`, a verdict per fault by the scoring rules of
-//! `spec/diagnosis-output.md` ([`crate::score`]) and the run's figures; at the top a summary
+//! `spec/diagnosis-output.md` ([`wheeldiag_session::score`]) and the run's figures; at the top a summary
 //! table, the seed paper's Tables 1, 2, 3 and 6 as the diagnoser holds them ([`tables`]) and
 //! figure 2, the tire fit ([`tirefit`]). `OUT` appears whole or not at all.
 
 pub mod tables;
 pub mod tirefit;
 
-use crate::diagnosis::{DiagnosisFile, Event};
-use crate::output::OutputDir;
-use crate::score::{EventRole, InjectedFault, RunScore, Verdict, score};
-use crate::simulate::{SimulateConfig, execute as simulate};
 use anyhow::{Context, Result, bail};
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
@@ -23,6 +19,10 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use wheeldiag_core::FaultKind;
 use wheeldiag_core::id::FaultTarget;
+use wheeldiag_session::diagnosis::{DiagnosisFile, Event};
+use wheeldiag_session::output::OutputDir;
+use wheeldiag_session::score::{EventRole, InjectedFault, RunScore, Verdict, score};
+use wheeldiag_session::simulate::{SimulateConfig, execute as simulate};
 use wheeldiag_sim::scenario::{FaultSpec, Scenario, ScenarioKind};
 
 /// The page template (minijinja), embedded in the binary.
@@ -417,7 +417,8 @@ pub fn execute(cfg: &PaperConfig, mut progress: impl FnMut(&str)) -> Result<Pape
         progress(&run.scenario.name);
         let mut run = run.clone();
         run.out = dir.join(&run.scenario.name);
-        let report = simulate(&run).with_context(|| format!("{}", run.path.display()))?;
+        let report = simulate(&run, &|s, c, d| Ok(crate::figures::draw(s, c, d)?))
+            .with_context(|| format!("{}", run.path.display()))?;
         let s = &run.scenario;
         let diagnosis: &DiagnosisFile = &report.diagnosis;
         let sc = score(&injected(s), &diagnosis.events, s.duration);
@@ -474,8 +475,8 @@ pub fn execute(cfg: &PaperConfig, mut progress: impl FnMut(&str)) -> Result<Pape
         tire_label,
         tire_rows: fit.rows,
         tire_figures: fit.figures.iter().map(|p| data_uri(p)).collect(),
-        answer_margin: crate::score::ANSWER_MARGIN,
-        false_alarm_margin: crate::score::FALSE_ALARM_MARGIN,
+        answer_margin: wheeldiag_session::score::ANSWER_MARGIN,
+        false_alarm_margin: wheeldiag_session::score::FALSE_ALARM_MARGIN,
     };
     let html = render(&page)?;
     std::fs::write(dir.join("index.html"), html)

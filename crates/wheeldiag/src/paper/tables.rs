@@ -404,7 +404,7 @@ mod tests {
     fn motor_model() -> wheeldiag_core::motor::MotorModel {
         let m: wheeldiag_sim::drive::MotorParams =
             load(PresetKind::Motor, "ac6-100kw-ipmsm").unwrap();
-        crate::diagnose_run::motor_model(&m)
+        wheeldiag_session::diagnose_run::motor_model(&m)
     }
 
     fn count(t: &MarkTable, m: Mark) -> usize {

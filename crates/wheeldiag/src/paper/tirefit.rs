@@ -125,7 +125,7 @@ fn render(c: &Curves, fit: &TanhFit, title: &str, x_label: &str, force: &str) ->
     render_png_bytes(&fig, WIDTH, HEIGHT).context("cannot draw the tire-fit figure")
 }
 
-/// Fits the diagnoser's tire model to `vehicle`'s tire (as [`crate::simulate`] hands it to the
+/// Fits the diagnoser's tire model to `vehicle`'s tire (as [`wheeldiag_session::simulate`] hands it to the
 /// diagnoser) and draws figure 2; `label` names the vehicle in the titles.
 pub fn tire_fit(vehicle: &VehicleParams, label: &str) -> Result<TireFit> {
     let tire: MagicFormula = vehicle.tire();

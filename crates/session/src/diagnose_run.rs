@@ -6,7 +6,7 @@
 use crate::collect::motor_slot;
 use crate::diagnosis::Event;
 use crate::table::Table;
-use anyhow::{Result, anyhow};
+use crate::{Error, Result, SettingError};
 use std::path::Path;
 use wheeldiag_core::integrated::{
     DiagnosedEvent, DiagnosedFault, Diagnoser, DiagnoserConfig, residual_names,
@@ -17,6 +17,7 @@ use wheeldiag_core::lowlevel::{LowLevelDiagnoser, LowLevelOutput, SLOTS};
 use wheeldiag_core::motor::MotorModel;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
+use wheeldiag_logs::LogError;
 use wheeldiag_sim::drive::MotorParams;
 use wheeldiag_sim::scenario::Override;
 
@@ -104,29 +105,31 @@ pub fn configure(
     model: &mut VehicleModelParams,
     config: &mut DiagnoserConfig,
     overrides: &[Override],
-) -> Result<()> {
+) -> Result<(), SettingError> {
     for o in overrides {
         let value = match &o.value {
             toml::Value::Float(x) => *x,
             toml::Value::Integer(i) => *i as f64,
             toml::Value::Boolean(b) => f64::from(u8::from(*b)),
             other => {
-                return Err(anyhow!(
-                    "line {}: `diagnosis.{}`: expected a number or a boolean, got {other}",
-                    o.line,
-                    o.key
-                ));
+                return Err(SettingError::NotANumber {
+                    line: o.line,
+                    key: o.key.clone(),
+                    value: other.clone(),
+                });
             }
         };
         let r = match o.key.strip_prefix("model.") {
             Some(name) => model.set(name, value),
             None => config.set(&o.key, value),
         };
-        r.map_err(|e| anyhow!("line {}: `diagnosis.{}`: {e}", o.line, o.key))?;
+        r.map_err(|error| SettingError::Refused {
+            line: o.line,
+            key: o.key.clone(),
+            error,
+        })?;
     }
-    model
-        .validate()
-        .map_err(|e| anyhow!("diagnosis model: {e}"))?;
+    model.validate().map_err(SettingError::Model)?;
     Ok(())
 }
 
@@ -175,7 +178,7 @@ impl LowLevelLane {
     pub fn sample(
         &mut self,
         s: &MotorSample,
-    ) -> Result<Option<Box<EventChanges<FaultTarget, SLOTS>>>> {
+    ) -> Result<Option<Box<EventChanges<FaultTarget, SLOTS>>>, LogError> {
         let out = self.low.step(s);
         if let Some(t) = &mut self.trace {
             t.push(&low_trace_row(out))?;
@@ -209,7 +212,7 @@ impl DiagnosisRun {
         trace: &TraceSpec<'_>,
     ) -> Result<Self> {
         let diag = Diagnoser::new_vehicle(model, motor, config, vehicle_dt, motor_dt)
-            .map_err(|e| anyhow!("diagnosis: {e}"))?;
+            .map_err(Error::Diagnoser)?;
         let high_trace = if trace.traces {
             Some(Table::new(
                 RESIDUAL_TRACE.to_vec(),
@@ -230,8 +233,7 @@ impl DiagnosisRun {
         motor_dt: f64,
         trace: &TraceSpec<'_>,
     ) -> Result<Self> {
-        let diag =
-            Diagnoser::new_bench(motor, config, motor_dt).map_err(|e| anyhow!("diagnosis: {e}"))?;
+        let diag = Diagnoser::new_bench(motor, config, motor_dt).map_err(Error::Diagnoser)?;
         Self::build(diag, None, vec!["bench"], trace)
     }
 
@@ -255,7 +257,7 @@ impl DiagnosisRun {
                     trace.motor_stride,
                 )
             })
-            .collect::<Result<_>>()?;
+            .collect::<Result<_, LogError>>()?;
         Ok(DiagnosisRun {
             diag,
             open: Vec::new(),
@@ -280,7 +282,7 @@ impl DiagnosisRun {
     }
 
     /// Diagnoses one motor sample of `motor`.
-    pub fn motor_sample(&mut self, motor: MotorId, s: &MotorSample) -> Result<()> {
+    pub fn motor_sample(&mut self, motor: MotorId, s: &MotorSample) -> Result<(), LogError> {
         let bench = self.diag.is_bench();
         // By reference: the output with its change list is a few hundred bytes, and this runs
         // 80 000 times per simulated second.
@@ -347,7 +349,7 @@ impl DiagnosisRun {
     }
 
     /// Diagnoses one vehicle sample.
-    pub fn vehicle_sample(&mut self, s: &VehicleSample) -> Result<()> {
+    pub fn vehicle_sample(&mut self, s: &VehicleSample) -> Result<(), LogError> {
         let out = *self.diag.step_vehicle(s);
         self.record(out.changes.iter());
         let (Some(high), Some(trace)) = (self.diag.high_level(), self.high_trace.as_mut()) else {
@@ -395,7 +397,7 @@ impl DiagnosisRun {
     }
 
     /// Flushes the traces and returns every event, open ones with `cleared_at = null`.
-    pub fn finish(&mut self) -> Result<Vec<Event>> {
+    pub fn finish(&mut self) -> Result<Vec<Event>, LogError> {
         if let Some(t) = &mut self.high_trace {
             t.finish()?;
         }

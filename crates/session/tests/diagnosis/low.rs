@@ -5,12 +5,12 @@
 //! per motor the largest level/threshold of r13, r14 and `r_θ` outside the fault windows.
 
 use std::ops::ControlFlow;
-use wheeldiag::simulate::SimulateConfig;
 use wheeldiag_core::highlevel::HighLevelFault;
 use wheeldiag_core::integrated::{DiagnosedEvent, Diagnoser};
 use wheeldiag_core::isolation::debounce::EventChange;
 use wheeldiag_core::lowlevel::{L1, L2, PATTERNS};
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
+use wheeldiag_session::simulate::SimulateConfig;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace, run};
 use wheeldiag_sim::scenario::ScenarioKind;
 
@@ -223,7 +223,7 @@ fn bench_paper_faults_are_isolated_with_bounded_delays() {
         let text = repo_scenario(path);
         let p = probe(&text);
         show(path, &p);
-        let cfg = wheeldiag::simulate::SimulateConfig::from_text(&text, path).unwrap();
+        let cfg = wheeldiag_session::simulate::SimulateConfig::from_text(&text, path).unwrap();
         let faults = &cfg.scenario.faults;
         let got: Vec<(String, bool)> = p.began.iter().map(|e| (name(e), e.tolerable)).collect();
         let want: Vec<(String, bool)> = faults

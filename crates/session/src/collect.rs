@@ -4,7 +4,7 @@
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::record::Recorder;
 use crate::table::Table;
-use anyhow::Result;
+use crate::{Error, Result};
 use std::ops::ControlFlow;
 use std::path::Path;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
@@ -103,7 +103,7 @@ pub struct Collector {
     /// The diagnosis of the run (vehicle scenarios).
     pub diagnosis: Option<DiagnosisRun>,
     recorder: Option<Recorder>,
-    error: Option<anyhow::Error>,
+    error: Option<Error>,
 }
 
 impl Collector {
@@ -156,7 +156,7 @@ impl Collector {
                     motor_stride,
                 )
             })
-            .collect::<Result<_>>()?;
+            .collect::<Result<_, wheeldiag_logs::LogError>>()?;
         let recorder = if let (Some(format), Some(dir)) = (record, dir) {
             Some(Recorder::create(
                 &dir.join("record"),
@@ -357,7 +357,7 @@ impl Observer for Collector {
 
 /// An observer callback's result as the run loop's answer: an error is kept in `slot` and
 /// stops the run.
-pub fn keep_error(slot: &mut Option<anyhow::Error>, r: Result<()>) -> ControlFlow<()> {
+pub fn keep_error(slot: &mut Option<Error>, r: Result<()>) -> ControlFlow<()> {
     match r {
         Ok(()) => ControlFlow::Continue(()),
         Err(e) => {

@@ -10,7 +10,7 @@
 //! sees the vehicle rows and only what the lanes return, in the same time order.
 
 use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
-use anyhow::{Context, Result, anyhow, bail};
+use crate::{Error, MapProblem, Result, RowProblem};
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -48,9 +48,11 @@ fn find_log(dir: &Path, stem: &str) -> Option<PathBuf> {
 pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> {
     let mut map = BTreeMap::new();
     for e in entries {
-        let (ours, theirs) = e
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--map {e:?}: expected OURS=THEIRS or OURS=THEIRS*SCALE"))?;
+        let bad = |problem| Error::Map {
+            entry: e.clone(),
+            problem,
+        };
+        let (ours, theirs) = e.split_once('=').ok_or_else(|| bad(MapProblem::Syntax))?;
         let (name, scale) = match theirs.rsplit_once('*') {
             Some((n, s)) => (
                 n,
@@ -58,9 +60,7 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
                     .parse::<f64>()
                     .ok()
                     .filter(|x| x.is_finite() && *x != 0.0)
-                    .ok_or_else(|| {
-                        anyhow!("--map {e:?}: scale {s:?} is not a finite non-zero number")
-                    })?,
+                    .ok_or_else(|| bad(MapProblem::Scale(s.to_string())))?,
             ),
             None => (theirs, 1.0),
         };
@@ -69,7 +69,7 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
             .chain(MOTOR_COLUMNS.iter())
             .any(|c| *c == ours.trim());
         if !known {
-            bail!("--map {e:?}: {ours:?} is not a channel of spec/channels.md");
+            return Err(bad(MapProblem::UnknownChannel(ours.to_string())));
         }
         map.insert(
             ours.trim().to_string(),
@@ -87,9 +87,11 @@ impl Recording {
     /// Opens the folder `dir`; `map` (from `--map`) overrides `meta.toml`'s `[channels]`.
     pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
         let meta_path = dir.join("meta.toml");
-        let text = std::fs::read_to_string(&meta_path)
-            .with_context(|| format!("cannot read {}", meta_path.display()))?;
-        let mut meta = parse_meta(&text).map_err(|e| anyhow!("{}: {e}", meta_path.display()))?;
+        let text = crate::simulate::read_text(&meta_path)?;
+        let mut meta = parse_meta(&text).map_err(|error| Error::Scenario {
+            origin: meta_path.display().to_string(),
+            error,
+        })?;
         meta.channels.extend(map);
         let vehicle = find_log(dir, "vehicle");
         let motors: Vec<(MotorId, PathBuf)> = match meta.kind {
@@ -106,16 +108,10 @@ impl Recording {
         };
         match meta.kind {
             ScenarioKind::Vehicle if vehicle.is_none() => {
-                bail!(
-                    "{}: no vehicle log (vehicle.csv, vehicle.parquet or vehicle.mf4)",
-                    dir.display()
-                )
+                return Err(Error::NoVehicleLog(dir.to_path_buf()));
             }
             ScenarioKind::MotorBench if motors.is_empty() => {
-                bail!(
-                    "{}: no motor log (motor_bench.csv, .parquet or .mf4)",
-                    dir.display()
-                )
+                return Err(Error::NoMotorLog(dir.to_path_buf()));
             }
             _ => {}
         }
@@ -217,20 +213,19 @@ impl<const N: usize> MappedLog<N> {
             missing |= slot.is_nan();
         }
         let t = out.first().copied().unwrap_or(f64::NAN);
+        let bad = |problem| Error::Row {
+            path: self.src.path().to_path_buf(),
+            row: self.row,
+            problem,
+        };
         if !t.is_finite() {
-            bail!(
-                "{}: row {}: time `t` is missing",
-                self.src.path().display(),
-                self.row
-            );
+            return Err(bad(RowProblem::NoTime));
         }
         if t <= self.last_t {
-            bail!(
-                "{}: row {}: time goes back or repeats, from {} s to {t} s",
-                self.src.path().display(),
-                self.row,
-                self.last_t
-            );
+            return Err(bad(RowProblem::Backwards {
+                from: self.last_t,
+                to: t,
+            }));
         }
         if missing {
             self.flagged += 1;
@@ -240,12 +235,7 @@ impl<const N: usize> MappedLog<N> {
             Some(dt) if self.last_t.is_finite() && t - self.last_t > GAP_PERIODS * dt => {
                 let gap = ((t - self.last_t) / dt).round() as u64 - 1;
                 if gap > MAX_GAP_SAMPLES {
-                    bail!(
-                        "{}: row {}: a gap of {} s",
-                        self.src.path().display(),
-                        self.row,
-                        t - self.last_t
-                    );
+                    return Err(bad(RowProblem::Gap(t - self.last_t)));
                 }
                 if gap > 0 {
                     self.gap_left = gap;
@@ -325,7 +315,7 @@ struct LogEnd {
 enum Msg<T> {
     Rows(Vec<T>),
     End(LogEnd),
-    Failed(anyhow::Error),
+    Failed(Error),
 }
 
 /// What a reader thread runs: a log, read row by row, and what is made of each row.
@@ -513,7 +503,7 @@ impl<T: Send> Stream<T> {
                 Ok(Msg::Rows(b)) => self.batch = VecDeque::from(b),
                 Ok(Msg::End(e)) => self.end = Some(e),
                 Ok(Msg::Failed(e)) => return Err(e),
-                Err(_) => bail!("a log's reader thread stopped without an end"),
+                Err(_) => return Err(Error::ReaderStopped),
             }
         }
     }
@@ -530,11 +520,10 @@ pub fn replay<L: MotorLane>(
     sink: &mut impl SampleSink<L::Item>,
 ) -> Result<(ReplaySummary, Vec<L>)> {
     if lanes.len() != rec.motors.len() {
-        bail!(
-            "{} motor lanes for {} motor logs",
-            lanes.len(),
-            rec.motors.len()
-        );
+        return Err(Error::Lanes {
+            lanes: lanes.len(),
+            logs: rec.motors.len(),
+        });
     }
     let channels = &rec.meta.channels;
     let rates = rec.meta.rates;
@@ -591,11 +580,7 @@ pub fn replay<L: MotorLane>(
         let summary = merge(rec, vehicle, streams, sink);
         let lanes = handles
             .into_iter()
-            .map(|h| {
-                h.join()
-                    .map(|m| m.lane)
-                    .map_err(|_| anyhow!("a motor log's reader thread panicked"))
-            })
+            .map(|h| h.join().map(|m| m.lane).map_err(|_| Error::ReaderPanicked))
             .collect::<Result<Vec<_>>>();
         Ok((summary?, lanes?))
     })

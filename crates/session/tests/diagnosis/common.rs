@@ -2,8 +2,8 @@
 
 #![allow(dead_code)]
 
-use wheeldiag::diagnosis::{DiagnosisFile, Event};
-use wheeldiag::simulate::{MemoryRun, SimulateConfig, run_in_memory};
+use wheeldiag_session::diagnosis::{DiagnosisFile, Event};
+use wheeldiag_session::simulate::{MemoryRun, SimulateConfig, run_in_memory};
 
 /// Simulates and diagnoses a scenario given as TOML text.
 pub fn run(text: &str) -> MemoryRun {

@@ -1,11 +1,12 @@
 //! `wheeldiag simulate FILE --out DIR [--record]`: runs one scenario and writes its trace,
-//! plots, `diagnosis.json` and (with `--record`) the measurement logs of `spec/channels.md`.
+//! plots (drawn by the caller's [`DrawFigures`]), `diagnosis.json` and (with `--record`) the
+//! measurement logs of `spec/channels.md`.
 
 use crate::collect::Collector;
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::diagnosis::DiagnosisFile;
 use crate::output::OutputDir;
-use anyhow::{Context, Result, anyhow};
+use crate::{BoxError, Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
@@ -39,17 +40,35 @@ pub struct SimulateConfig {
     pub diagnosis: DiagnoserConfig,
 }
 
+/// Draws the figures of a finished run into its output folder `dir`; returns the files
+/// written. The session does not plot: the caller hands this in (the report crate's
+/// `figures::draw`), and [`execute`] calls it if [`SimulateConfig::plots`] is set.
+pub type DrawFigures<'a> =
+    &'a dyn Fn(&Scenario, &Collector, &Path) -> std::result::Result<Vec<PathBuf>, BoxError>;
+
+/// Reads a text file, naming it in the error.
+pub(crate) fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|source| Error::File {
+        action: "read",
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
 /// Reads and validates a scenario file: every error names the file, line, key and value.
 pub fn load_scenario(path: &Path) -> Result<(Scenario, Setup)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = read_text(path)?;
     scenario_from_text(&text, &path.display().to_string())
 }
 
 /// Validates a scenario's text; `origin` (a file name) prefixes the errors.
 pub fn scenario_from_text(text: &str, origin: &str) -> Result<(Scenario, Setup)> {
-    let scenario = parse(text).map_err(|e| anyhow!("{origin}: {e}"))?;
-    let setup = Setup::of(&scenario).map_err(|e| anyhow!("{origin}: {e}"))?;
+    let invalid = |error| Error::Scenario {
+        origin: origin.to_string(),
+        error,
+    };
+    let scenario = parse(text).map_err(invalid)?;
+    let setup = Setup::of(&scenario).map_err(invalid)?;
     Ok((scenario, setup))
 }
 
@@ -61,8 +80,7 @@ impl SimulateConfig {
         record: Option<Format>,
         plots: bool,
     ) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
+        let text = read_text(path)?;
         let mut cfg = Self::from_text(&text, &path.display().to_string())?;
         cfg.path = path.to_path_buf();
         if let Some(out) = out {
@@ -100,8 +118,12 @@ impl SimulateConfig {
         let out = PathBuf::from("out").join(&scenario.name);
         let mut model = wheeldiag_sim::nominal::vehicle_model(&setup.vehicle, &setup.motor);
         let mut diagnosis = DiagnoserConfig::default();
-        crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis)
-            .map_err(|e| anyhow!("{origin}: {e}"))?;
+        crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis).map_err(
+            |error| Error::Settings {
+                origin: origin.to_string(),
+                error: Box::new(error),
+            },
+        )?;
         Ok(SimulateConfig {
             motor_model: crate::diagnose_run::motor_model(&setup.motor),
             model,
@@ -197,8 +219,9 @@ pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
     })
 }
 
-/// Runs the simulation and writes everything; the output folder appears only if all succeeded.
-pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
+/// Runs the simulation and writes everything, the plots by `figures` (if `cfg.plots`); the
+/// output folder appears only if all succeeded.
+pub fn execute(cfg: &SimulateConfig, figures: DrawFigures<'_>) -> Result<SimulateReport> {
     let out = OutputDir::create(&cfg.out)?;
     let dir = out.path().to_path_buf();
     let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
@@ -220,7 +243,8 @@ pub fn execute(cfg: &SimulateConfig) -> Result<SimulateReport> {
         std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;
     }
     let plots = if cfg.plots {
-        crate::figures::draw(&cfg.scenario, &collector, &dir)?
+        figures(&cfg.scenario, &collector, &dir)
+            .map_err(Error::Figures)?
             .into_iter()
             .filter_map(|p| p.file_name().map(PathBuf::from))
             .collect()

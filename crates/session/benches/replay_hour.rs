@@ -12,18 +12,18 @@
 //! conversion deletes its source, so that one hour-long recording is on disk at a time.
 //!
 //! ```sh
-//! cargo bench -p wheeldiag --bench replay_hour                       # mf4, parquet: 60 min; csv: 5 min
-//! cargo bench -p wheeldiag --bench replay_hour -- --formats mf4 --minutes 1
+//! cargo bench -p wheeldiag-session --bench replay_hour   # mf4, parquet: 60 min; csv: 5 min
+//! cargo bench -p wheeldiag-session --bench replay_hour -- --formats mf4 --minutes 1
 //! ```
 
 use anyhow::{Context, Result, bail};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use wheeldiag::diagnose::{DiagnoseConfig, execute};
-use wheeldiag::record::Recorder;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
 use wheeldiag_logs::{self as log, Format};
+use wheeldiag_session::diagnose::{DiagnoseConfig, execute};
+use wheeldiag_session::record::Recorder;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace, run};
 
 /// Default recording length per format, minutes: an hour where the disk holds it.
@@ -144,12 +144,12 @@ fn scenario(minutes: u32) -> String {
 /// Writes the measurement logs of a run, nothing else.
 struct Record {
     rec: Recorder,
-    error: Option<anyhow::Error>,
+    error: Option<wheeldiag_session::Error>,
 }
 
 impl Record {
-    fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
-        wheeldiag::collect::keep_error(&mut self.error, r)
+    fn keep(&mut self, r: wheeldiag_session::Result<()>) -> ControlFlow<()> {
+        wheeldiag_session::collect::keep_error(&mut self.error, r)
     }
 }
 
@@ -176,17 +176,17 @@ fn complete(dir: &Path) -> bool {
 
 fn simulate(dir: &Path, format: Format, minutes: u32) -> Result<()> {
     let text = scenario(minutes);
-    let (scenario, setup) = wheeldiag::simulate::scenario_from_text(&text, "bench")?;
+    let (scenario, setup) = wheeldiag_session::simulate::scenario_from_text(&text, "bench")?;
     let rec = Recorder::create(dir, format, true, &["fl", "fr", "rl", "rr"])?;
     let mut obs = Record { rec, error: None };
     let started = Instant::now();
     run(&scenario, &setup, &mut obs)?;
     if let Some(e) = obs.error.take() {
-        return Err(e);
+        return Err(e.into());
     }
     obs.rec.finish()?;
     std::fs::write(dir.join("scenario.toml.txt"), &text)?;
-    wheeldiag::simulate::write_meta(dir, &scenario)?;
+    wheeldiag_session::simulate::write_meta(dir, &scenario)?;
     eprintln!(
         "  simulated {minutes} min into {} in {:.0} s",
         dir.display(),
@@ -274,7 +274,8 @@ fn main() -> Result<()> {
         let out = a.cache.join(format!("out-{}", format.extension()));
         let cfg = DiagnoseConfig::new(&rec, Some(&out), &[], false)?;
         let started = Instant::now();
-        let report = execute(&cfg)?;
+        // No plots: `DiagnoseConfig::new(.., false)` never calls the figures.
+        let report = execute(&cfg, &|_, _, _| Ok(Vec::new()))?;
         let wall = started.elapsed().as_secs_f64();
         let r = report.replay;
         println!(

@@ -14,12 +14,12 @@
 //! evaluates its residuals from `gate.recovery_time` (1 s) on.
 
 use crate::common::{answer, assert_no_events, diagnose, repo_scenario, run};
-use wheeldiag::simulate::MemoryRun;
 use wheeldiag_core::highlevel::{HighLevelConfig, HighLevelDiagnoser};
 use wheeldiag_core::id::{FaultTarget, MotorId, Wheel};
 use wheeldiag_core::isolation::matrix::TABLE2;
 use wheeldiag_core::residual::{NAMES, R1_R4, R9_R12};
 use wheeldiag_core::vehicle::VehicleModelParams;
+use wheeldiag_session::simulate::MemoryRun;
 
 /// A scenario text: `name`, `duration` (s), `seed`, then TOML tables.
 fn drive(name: &str, duration: f64, seed: u64, body: &str) -> String {

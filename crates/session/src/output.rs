@@ -3,8 +3,17 @@
 //! folder). Dropped without commit (an error, a panic, Ctrl-C unwinding), the partial folder is
 //! removed, so a failed run leaves nothing behind.
 
-use anyhow::{Context, Result, bail};
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
+
+fn file_error(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> Error {
+    let path = path.to_path_buf();
+    move |source| Error::File {
+        action,
+        path,
+        source,
+    }
+}
 
 /// A folder being written.
 #[derive(Debug)]
@@ -19,7 +28,7 @@ impl OutputDir {
     pub fn create(target: &Path) -> Result<Self> {
         let name = target
             .file_name()
-            .with_context(|| format!("output folder {} has no name", target.display()))?
+            .ok_or_else(|| Error::Unnamed(target.to_path_buf()))?
             .to_string_lossy()
             .into_owned();
         let parent = match target.parent() {
@@ -27,16 +36,14 @@ impl OutputDir {
             _ => PathBuf::from("."),
         };
         if target.exists() && !target.is_dir() {
-            bail!("output {} exists and is not a folder", target.display());
+            return Err(Error::NotAFolder(target.to_path_buf()));
         }
-        std::fs::create_dir_all(&parent)
-            .with_context(|| format!("cannot create {}", parent.display()))?;
+        std::fs::create_dir_all(&parent).map_err(file_error("create", &parent))?;
         let partial = parent.join(format!(".{name}.partial-{}", std::process::id()));
         if partial.exists() {
             std::fs::remove_dir_all(&partial).ok();
         }
-        std::fs::create_dir(&partial)
-            .with_context(|| format!("cannot create {}", partial.display()))?;
+        std::fs::create_dir(&partial).map_err(file_error("create", &partial))?;
         Ok(OutputDir {
             target: target.to_path_buf(),
             partial,
@@ -58,12 +65,11 @@ impl OutputDir {
     pub fn commit(mut self) -> Result<PathBuf> {
         if self.target.exists() {
             let old = self.partial.with_extension("old");
-            std::fs::rename(&self.target, &old)
-                .with_context(|| format!("cannot replace {}", self.target.display()))?;
+            std::fs::rename(&self.target, &old).map_err(file_error("replace", &self.target))?;
             std::fs::remove_dir_all(&old).ok();
         }
         std::fs::rename(&self.partial, &self.target)
-            .with_context(|| format!("cannot move output into {}", self.target.display()))?;
+            .map_err(file_error("move output into", &self.target))?;
         self.committed = true;
         Ok(self.target.clone())
     }

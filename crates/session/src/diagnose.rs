@@ -1,6 +1,7 @@
 //! `wheeldiag diagnose RECORDING --out DIR`: replays a recording folder (`spec/channels.md`)
-//! through the same diagnosis session, trace writers and plots as `simulate`, so a recording of
-//! a simulated run gives the live run's `diagnosis.json` events.
+//! through the same diagnosis session, trace writers and plots (the caller's
+//! [`DrawFigures`]) as `simulate`, so a recording of a simulated run gives the live run's
+//! `diagnosis.json` events.
 
 use crate::collect::{Collector, motor_slot, motor_trace_row};
 use crate::diagnose_run::{DiagnosisRun, LowLevelLane, TraceSpec, configure, motor_model};
@@ -9,8 +10,9 @@ use crate::output::OutputDir;
 use crate::replay::{
     MotorLane, Recording, ReplaySummary, SampleSink, parse_map, replay, rows_hint,
 };
+use crate::simulate::DrawFigures;
 use crate::table::Table;
-use anyhow::{Result, anyhow};
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
@@ -154,7 +156,7 @@ impl MotorLane for Lane {
         tr.drive.vq = s.vq;
         self.plot.push(&motor_trace_row(s, &tr))?;
         match &mut self.low {
-            Some(l) => l.sample(s),
+            Some(l) => Ok(l.sample(s)?),
             None => Ok(None),
         }
     }
@@ -225,18 +227,24 @@ fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scen
     }
 }
 
-/// Replays and diagnoses; the output folder appears only if everything succeeded.
-pub fn execute(cfg: &DiagnoseConfig) -> Result<DiagnoseReport> {
+/// Replays and diagnoses, the plots by `figures` (if `cfg.plots`); the output folder appears
+/// only if everything succeeded.
+pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<DiagnoseReport> {
     let rec = &cfg.recording;
     let meta = &rec.meta;
-    let vehicle: VehicleParams = resolve(&meta.vehicle, PresetKind::Vehicle)
-        .map_err(|e| anyhow!("{}/meta.toml: {e}", rec.dir.display()))?;
-    let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor)
-        .map_err(|e| anyhow!("{}/meta.toml: {e}", rec.dir.display()))?;
+    let origin = || format!("{}/meta.toml", rec.dir.display());
+    let invalid = |error| Error::Scenario {
+        origin: origin(),
+        error,
+    };
+    let vehicle: VehicleParams = resolve(&meta.vehicle, PresetKind::Vehicle).map_err(invalid)?;
+    let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor).map_err(invalid)?;
     let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
     let mut config = DiagnoserConfig::default();
-    configure(&mut model, &mut config, &meta.diagnosis)
-        .map_err(|e| anyhow!("{}/meta.toml: {e}", rec.dir.display()))?;
+    configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| Error::Settings {
+        origin: origin(),
+        error: Box::new(error),
+    })?;
     let rates = meta.rates.unwrap_or_default();
     let (v_rows, m_rows) = rows_hint(rec)?;
     let name = meta.scenario.clone().unwrap_or_else(|| "recording".into());
@@ -284,7 +292,7 @@ pub fn execute(cfg: &DiagnoseConfig) -> Result<DiagnoseReport> {
     let diagnosis = DiagnosisFile::new(&name, summary.duration, events);
     std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     if cfg.plots {
-        crate::figures::draw(&scenario, &collector, &dir)?;
+        figures(&scenario, &collector, &dir).map_err(Error::Figures)?;
     }
     let out = out.commit()?;
     Ok(DiagnoseReport {

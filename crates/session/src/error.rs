@@ -1,0 +1,177 @@
+//! The errors of a session. Each names what it is about (file, key, line); wrapped errors stay
+//! reachable through [`std::error::Error::source`], so `{:#}` of an `anyhow` error built from
+//! one prints the whole chain.
+
+use std::path::PathBuf;
+use wheeldiag_core::highlevel::ConfigError;
+use wheeldiag_logs::LogError;
+use wheeldiag_sim::run::RunError;
+use wheeldiag_sim::scenario::ScenarioError;
+
+/// An error from a caller's hook (the figures of a run).
+pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
+
+/// A result of this crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Why a run, a replay or its output failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A file or folder cannot be read, created, replaced or moved (`action` says which).
+    #[error("cannot {action} {}", path.display())]
+    File {
+        /// What was tried: `read`, `create`, `replace`, `move output into`.
+        action: &'static str,
+        /// The file or folder.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// An output file cannot be written.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// A log cannot be read or written.
+    #[error(transparent)]
+    Log(#[from] LogError),
+    /// A scenario (or a recording's `meta.toml`) does not validate; `origin` names the file.
+    #[error("{origin}: {error}")]
+    Scenario {
+        /// The file.
+        origin: String,
+        /// Where in it and why.
+        error: ScenarioError,
+    },
+    /// A `[diagnosis]` table does not apply; `origin` names the file.
+    #[error("{origin}: {error}")]
+    Settings {
+        /// The file.
+        origin: String,
+        /// Which setting and why (boxed: it is large, and rare).
+        error: Box<SettingError>,
+    },
+    /// The diagnoser refused its settings.
+    #[error("diagnosis: {0}")]
+    Diagnoser(ConfigError),
+    /// The simulation could not be built.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// `diagnosis.json` cannot be made.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// A recording's `meta.toml` cannot be made.
+    #[error(transparent)]
+    Toml(#[from] toml::ser::Error),
+    /// The output folder has no name (`..`, `/`).
+    #[error("output folder {} has no name", .0.display())]
+    Unnamed(PathBuf),
+    /// The output path is a file.
+    #[error("output {} exists and is not a folder", .0.display())]
+    NotAFolder(PathBuf),
+    /// A `--map` entry that cannot be used.
+    #[error("--map {entry:?}: {problem}")]
+    Map {
+        /// The entry as given.
+        entry: String,
+        /// What is wrong with it.
+        problem: MapProblem,
+    },
+    /// A vehicle recording without its vehicle log.
+    #[error("{}: no vehicle log (vehicle.csv, vehicle.parquet or vehicle.mf4)", .0.display())]
+    NoVehicleLog(PathBuf),
+    /// A bench recording without its motor log.
+    #[error("{}: no motor log (motor_bench.csv, .parquet or .mf4)", .0.display())]
+    NoMotorLog(PathBuf),
+    /// A row of a log that cannot be replayed.
+    #[error("{}: row {row}: {problem}", path.display())]
+    Row {
+        /// The log.
+        path: PathBuf,
+        /// 1-based data row.
+        row: u64,
+        /// What is wrong with it.
+        problem: RowProblem,
+    },
+    /// [`crate::replay::replay`] was given another number of lanes than the recording has
+    /// motor logs.
+    #[error("{lanes} motor lanes for {logs} motor logs")]
+    Lanes {
+        /// Lanes given.
+        lanes: usize,
+        /// Motor logs.
+        logs: usize,
+    },
+    /// A log's reader thread ended without saying so.
+    #[error("a log's reader thread stopped without an end")]
+    ReaderStopped,
+    /// A motor log's reader thread panicked.
+    #[error("a motor log's reader thread panicked")]
+    ReaderPanicked,
+    /// The figures of a run cannot be drawn (the caller's [`crate::simulate::DrawFigures`]).
+    #[error(transparent)]
+    Figures(BoxError),
+}
+
+/// A `[diagnosis]` setting that does not apply. Errors name the key and its line.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SettingError {
+    /// A value that is neither a number nor a boolean.
+    #[error("line {line}: `diagnosis.{key}`: expected a number or a boolean, got {value}")]
+    NotANumber {
+        /// 1-based line.
+        line: usize,
+        /// The key, without `diagnosis.`.
+        key: String,
+        /// The value found.
+        value: toml::Value,
+    },
+    /// A setting the diagnoser refuses.
+    #[error("line {line}: `diagnosis.{key}`: {error}")]
+    Refused {
+        /// 1-based line.
+        line: usize,
+        /// The key, without `diagnosis.`.
+        key: String,
+        /// Why.
+        error: ConfigError,
+    },
+    /// The nominal vehicle model, once every `model.*` setting is applied, is not valid.
+    #[error("diagnosis model: {0}")]
+    Model(ConfigError),
+}
+
+/// What is wrong with a `--map` entry.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum MapProblem {
+    /// No `=`.
+    #[error("expected OURS=THEIRS or OURS=THEIRS*SCALE")]
+    Syntax,
+    /// A scale that is not a finite non-zero number.
+    #[error("scale {0:?} is not a finite non-zero number")]
+    Scale(String),
+    /// A name that is not one of ours.
+    #[error("{0:?} is not a channel of spec/channels.md")]
+    UnknownChannel(String),
+}
+
+/// What is wrong with a row of a replayed log.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RowProblem {
+    /// `t` is missing.
+    #[error("time `t` is missing")]
+    NoTime,
+    /// `t` does not increase.
+    #[error("time goes back or repeats, from {from} s to {to} s")]
+    Backwards {
+        /// The previous row's time, s.
+        from: f64,
+        /// This row's time, s.
+        to: f64,
+    },
+    /// A gap of more missing samples than a replay inserts.
+    #[error("a gap of {0} s")]
+    Gap(f64),
+}

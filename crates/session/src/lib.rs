@@ -1,0 +1,32 @@
+//! wheeldiag-session: one diagnosis session, live or replayed. A simulated run or a recording
+//! feeds the integrated diagnoser of `wheeldiag-core` the same samples in the same order, and
+//! the same writers turn its output into traces, `diagnosis.json` and recordings, inside an
+//! output folder that appears whole or not at all. Plots are not drawn here: the commands take
+//! a [`simulate::DrawFigures`] from above (the report crate's `figures::draw`).
+//!
+//! - [`simulate`]: a scenario run (`wheeldiag simulate`): [`simulate::SimulateConfig`],
+//!   [`simulate::execute`] (files) and [`simulate::run_in_memory`] (tests, campaigns);
+//! - [`diagnose`]: a recording replayed (`wheeldiag diagnose`) through the same session;
+//! - [`diagnose_run`]: the session itself, [`diagnose_run::DiagnosisRun`], fed sample by
+//!   sample, with its residual traces and events; `[diagnosis]` settings ([`diagnose_run::configure`]);
+//! - [`collect`]: the run observer writing the traces and the recording, keeping plot columns;
+//! - [`replay`]: a recording folder's logs merged by time into live sample order, each log on
+//!   its own thread (motor low levels there too: [`replay::MotorLane`]);
+//! - [`record`]: the logs of spec/channels.md (`--record`);
+//! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md); [`score`]: its scoring rules;
+//! - [`output`], [`table`]: atomic output folders, trace tables;
+//! - [`Error`]: what can go wrong, naming the file, key or line.
+
+pub mod collect;
+pub mod diagnose;
+pub mod diagnose_run;
+pub mod diagnosis;
+mod error;
+pub mod output;
+pub mod record;
+pub mod replay;
+pub mod score;
+pub mod simulate;
+pub mod table;
+
+pub use error::{BoxError, Error, MapProblem, Result, RowProblem, SettingError};
