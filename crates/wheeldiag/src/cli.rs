@@ -136,9 +136,9 @@ pub fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Paper { out, scenarios } => {
-            let cfg = crate::paper::PaperConfig::new(&scenarios, &out)?;
+            let cfg = wheeldiag_report::paper::PaperConfig::new(&scenarios, &out)?;
             let quiet = cli.quiet;
-            let report = crate::paper::execute(&cfg, |name| {
+            let report = wheeldiag_report::paper::execute(&cfg, |name| {
                 if !quiet {
                     println!("running {name}");
                 }
@@ -201,7 +201,7 @@ fn draw_figures(
     run: &wheeldiag_session::collect::Collector,
     dir: &std::path::Path,
 ) -> Result<Vec<PathBuf>, wheeldiag_session::BoxError> {
-    Ok(crate::figures::draw(scenario, run, dir)?)
+    Ok(wheeldiag_report::figures::draw(scenario, run, dir)?)
 }
 
 /// Prints a diagnosis's events, one a line.

@@ -6,12 +6,12 @@
 use super::exec::{Campaign, RunRecord, Shard, Variant};
 use super::metrics::{Metrics, VariantMetrics};
 use super::spec::{families, family};
-use crate::plot::{Figure, Panel, Series, render_png_bytes};
 use anyhow::{Context, Result};
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use wheeldiag_report::plot::{Figure, Panel, Series, render_png_bytes};
 use wheeldiag_session::score::score;
 
 const TEMPLATE: &str = include_str!("../../templates/campaign.html");

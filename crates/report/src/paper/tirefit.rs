@@ -3,7 +3,7 @@
 //! mean static wheel load on a road of `μ = 1`, with the fit of `wheeldiag_sim::nominal`.
 
 use crate::plot::{Figure, Panel, Series, line_color, render_png_bytes};
-use anyhow::{Context, Result};
+use crate::{Error, Result};
 use serde::Serialize;
 use wheeldiag_sim::nominal::{TanhFit, lateral_fit, longitudinal_fit};
 use wheeldiag_sim::vehicle::{MagicFormula, VehicleParams};
@@ -122,11 +122,11 @@ fn render(c: &Curves, fit: &TanhFit, title: &str, x_label: &str, force: &str) ->
         .with_panel(a)
         .with_panel(b)
         .with_shade(0.0, fit.slip_max, "fit range");
-    render_png_bytes(&fig, WIDTH, HEIGHT).context("cannot draw the tire-fit figure")
+    render_png_bytes(&fig, WIDTH, HEIGHT).map_err(Error::TireFit)
 }
 
-/// Fits the diagnoser's tire model to `vehicle`'s tire (as [`wheeldiag_session::simulate`] hands it to the
-/// diagnoser) and draws figure 2; `label` names the vehicle in the titles.
+/// Fits the diagnoser's tire model to `vehicle`'s tire (as [`wheeldiag_session::simulate`]
+/// hands it to the diagnoser) and draws figure 2; `label` names the vehicle in the titles.
 pub fn tire_fit(vehicle: &VehicleParams, label: &str) -> Result<TireFit> {
     let tire: MagicFormula = vehicle.tire();
     let lon = longitudinal_fit(vehicle);

@@ -12,7 +12,7 @@
 pub mod tables;
 pub mod tirefit;
 
-use anyhow::{Context, Result, bail};
+use crate::{Error, Result};
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use serde::Serialize;
@@ -90,31 +90,32 @@ impl PaperConfig {
     /// Reads and validates every `*.toml` of `scenarios` before any work: a bad file fails
     /// with its name, two scenarios of one name fail (their folders would collide).
     pub fn new(scenarios: &Path, out: &Path) -> Result<Self> {
-        let entries = std::fs::read_dir(scenarios)
-            .with_context(|| format!("cannot read scenario folder {}", scenarios.display()))?;
+        let folder_error = |source| Error::File {
+            action: "read scenario folder",
+            path: scenarios.to_path_buf(),
+            source,
+        };
+        let entries = std::fs::read_dir(scenarios).map_err(folder_error)?;
         let mut files = Vec::new();
         for entry in entries {
-            let path = entry
-                .with_context(|| format!("cannot read scenario folder {}", scenarios.display()))?
-                .path();
+            let path = entry.map_err(folder_error)?.path();
             if path.is_file() && path.extension().is_some_and(|e| e == "toml") {
                 files.push(path);
             }
         }
         files.sort();
         if files.is_empty() {
-            bail!("no scenario files (*.toml) in {}", scenarios.display());
+            return Err(Error::NoScenarios(scenarios.to_path_buf()));
         }
         let mut runs: Vec<SimulateConfig> = Vec::with_capacity(files.len());
         for f in &files {
             let mut cfg = SimulateConfig::new(f, None, None, true)?;
             if let Some(other) = runs.iter().find(|r| r.scenario.name == cfg.scenario.name) {
-                bail!(
-                    "{}: scenario name {:?} is also used by {}",
-                    f.display(),
-                    cfg.scenario.name,
-                    other.path.display()
-                );
+                return Err(Error::DuplicateName {
+                    file: f.clone(),
+                    name: cfg.scenario.name.clone(),
+                    other: other.path.clone(),
+                });
             }
             cfg.out = out.join(&cfg.scenario.name);
             runs.push(cfg);
@@ -337,8 +338,11 @@ fn figures(kind: ScenarioKind, dir: &Path) -> Result<(Vec<FigureView>, Vec<Figur
         if !path.is_file() {
             return Ok(None);
         }
-        let png =
-            std::fs::read(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        let png = std::fs::read(&path).map_err(|source| Error::File {
+            action: "read",
+            path: path.clone(),
+            source,
+        })?;
         Ok(Some(FigureView {
             file: file.to_string(),
             caption,
@@ -380,10 +384,10 @@ fn anchor(name: &str) -> String {
 fn render(page: &PageView) -> Result<String> {
     let mut env = minijinja::Environment::new();
     env.add_template("paper.html", TEMPLATE)
-        .context("the paper template does not parse")?;
+        .map_err(Error::TemplateParse)?;
     let tmpl = env.get_template("paper.html")?;
     tmpl.render(minijinja::value::Serde(page))
-        .context("cannot render the paper template")
+        .map_err(Error::TemplateRender)
 }
 
 /// The vehicle the tire fit is drawn for: the first vehicle scenario's (the default preset if
@@ -395,7 +399,7 @@ fn fit_vehicle(cfg: &PaperConfig) -> Result<(String, wheeldiag_sim::vehicle::Veh
         .find(|r| r.scenario.kind == ScenarioKind::Vehicle)
         .or(cfg.runs.first())
     else {
-        bail!("no scenario to take the vehicle of the tire fit from");
+        return Err(Error::NoVehicle);
     };
     let v = &r.scenario.vehicle;
     let label = if v.overrides.is_empty() {
@@ -417,8 +421,13 @@ pub fn execute(cfg: &PaperConfig, mut progress: impl FnMut(&str)) -> Result<Pape
         progress(&run.scenario.name);
         let mut run = run.clone();
         run.out = dir.join(&run.scenario.name);
-        let report = simulate(&run, &|s, c, d| Ok(crate::figures::draw(s, c, d)?))
-            .with_context(|| format!("{}", run.path.display()))?;
+        let report =
+            simulate(&run, &|s, c, d| Ok(crate::figures::draw(s, c, d)?)).map_err(|source| {
+                Error::Scenario {
+                    path: run.path.clone(),
+                    source: Box::new(source),
+                }
+            })?;
         let s = &run.scenario;
         let diagnosis: &DiagnosisFile = &report.diagnosis;
         let sc = score(&injected(s), &diagnosis.events, s.duration);
@@ -479,8 +488,11 @@ pub fn execute(cfg: &PaperConfig, mut progress: impl FnMut(&str)) -> Result<Pape
         false_alarm_margin: wheeldiag_session::score::FALSE_ALARM_MARGIN,
     };
     let html = render(&page)?;
-    std::fs::write(dir.join("index.html"), html)
-        .with_context(|| format!("cannot write {}", dir.join("index.html").display()))?;
+    std::fs::write(dir.join("index.html"), html).map_err(|source| Error::File {
+        action: "write",
+        path: dir.join("index.html"),
+        source,
+    })?;
     let out = out.commit()?;
     Ok(PaperReport {
         index: out.join("index.html"),

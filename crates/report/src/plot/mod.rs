@@ -5,7 +5,7 @@
 //! [`ShadedWindow`]s drawn as translucent bands across every panel.
 //!
 //! ```no_run
-//! use wheeldiag::plot::{Figure, Panel, Series, render_png};
+//! use wheeldiag_report::plot::{Figure, Panel, Series, render_png};
 //!
 //! let t: Vec<f64> = (0..1000).map(|i| i as f64 * 1e-3).collect();
 //! let w_true: Vec<f64> = t.iter().map(|t| 50.0 * t).collect();
@@ -25,7 +25,7 @@
 //!     )
 //!     .with_shade(0.4, 0.6, "encoder fault");
 //! render_png(&fig, "speed.png", 1200, 800)?;
-//! # Ok::<(), wheeldiag::plot::PlotError>(())
+//! # Ok::<(), wheeldiag_report::plot::PlotError>(())
 //! ```
 //!
 //! Rendering never panics on data: NaN samples leave gaps, infinite samples are skipped,

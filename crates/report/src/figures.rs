@@ -2,7 +2,7 @@
 //! and voltages, with the scenario's fault windows shaded.
 
 use crate::plot::{Figure, Panel, Series, line_color, render_png};
-use anyhow::{Context, Result};
+use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 use wheeldiag_session::collect::Collector;
 use wheeldiag_session::table::Table;
@@ -23,9 +23,10 @@ fn shaded<'a>(mut fig: Figure<'a>, scenario: &Scenario) -> Figure<'a> {
 fn save(fig: &Figure<'_>, dir: &Path, name: &str) -> Result<PathBuf> {
     let path = dir.join(name);
     let height = PANEL_HEIGHT * fig.panels.len().max(1) as u32 + 80;
-    render_png(fig, &path, WIDTH, height)
-        .with_context(|| format!("cannot draw {}", path.display()))?;
-    Ok(path)
+    match render_png(fig, &path, WIDTH, height) {
+        Ok(()) => Ok(path),
+        Err(source) => Err(Error::Draw { path, source }),
+    }
 }
 
 /// A panel of the columns `names` of `table` against its `t`, labelled by `labels`. Columns
