@@ -1,5 +1,7 @@
-//! Command-line arguments and dispatch. Raw arguments become a validated configuration
-//! (e.g. [`wheeldiag_session::simulate::SimulateConfig`]) before any work starts.
+//! Command-line arguments (clap) and dispatch. Raw arguments become a validated configuration
+//! (e.g. [`wheeldiag_session::simulate::SimulateConfig`]) before any work starts; the commands
+//! themselves are the library crates' (session, report, campaign), their output lines are
+//! printed here.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -65,14 +67,74 @@ pub enum Command {
         no_plots: bool,
     },
     /// Run a Monte Carlo campaign (docs/campaigns.md): metrics.json, index.html; `merge` combines shards.
-    Campaign(crate::campaign::CampaignArgs),
+    Campaign(CampaignArgs),
     /// Choose thresholds and debounce from a campaign's runs without faults.
-    Calibrate(crate::campaign::CalibrateArgs),
+    Calibrate(CalibrateArgs),
     /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
     Presets {
         /// Show only this preset.
         name: Option<String>,
     },
+}
+
+/// `wheeldiag campaign` arguments.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct CampaignArgs {
+    /// `merge`: combine shard outputs.
+    #[command(subcommand)]
+    pub action: Option<CampaignAction>,
+    /// The campaign file (TOML, docs/campaigns.md).
+    #[arg(required = true)]
+    pub file: Option<PathBuf>,
+    /// Output folder (replaced if it exists); default out/campaign-NAME.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads; default: all cores.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Also run the baseline diagnosers (fixed thresholds, r1-r4 only, low level alone).
+    #[arg(long)]
+    pub baseline: bool,
+    /// Run only slice K of N (K = 1..N); combine the slices with `campaign merge`.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<wheeldiag_campaign::exec::Shard>,
+}
+
+/// Subcommands of `wheeldiag campaign`.
+#[derive(Debug, clap::Subcommand)]
+pub enum CampaignAction {
+    /// Combine the output folders of `--shard` slices into one result.
+    Merge {
+        /// The slice folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder of the merged result.
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// `wheeldiag calibrate` arguments.
+#[derive(Debug, clap::Args)]
+pub struct CalibrateArgs {
+    /// The campaign file whose runs, without their faults, are the fault-free data.
+    pub file: PathBuf,
+    /// Target false alarms per fault-free hour.
+    #[arg(long, default_value_t = 1.0)]
+    pub false_alarms_per_hour: f64,
+    /// Factor on the thresholds above the observed peaks.
+    #[arg(long, default_value_t = 1.2)]
+    pub margin: f64,
+    /// Candidate debounce times of the high level, s.
+    #[arg(long, value_delimiter = ',', default_value = "0.04,0.08,0.16")]
+    pub debounce: Vec<f64>,
+    /// Worker threads; default: all cores.
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Write the `[diagnosis]` table here (default: standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// A log format of `--format` (the formats of [`wheeldiag_logs::Format`]).
@@ -186,8 +248,8 @@ pub fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Campaign(args) => crate::campaign::command(args, cli.quiet),
-        Command::Calibrate(args) => crate::campaign::calibrate_command(args, cli.quiet),
+        Command::Campaign(args) => crate::campaign_cmd::campaign(args, cli.quiet),
+        Command::Calibrate(args) => crate::campaign_cmd::calibrate(args, cli.quiet),
         Command::Presets { name } => {
             print!("{}", crate::presets_cmd::listing(name.as_deref())?);
             Ok(())

@@ -1,10 +1,26 @@
-//! The `wheeldiag` binary: parse arguments, run one command, report errors.
+//! The `wheeldiag` binary: parse arguments, run one command, report errors. A thin layer over
+//! the library crates, as ripgrep's binary is:
+//!
+//! - [`cli`]: arguments (clap) to validated configurations, dispatch, the output lines;
+//! - [`campaign_cmd`]: `campaign` (and `campaign merge`), `calibrate`;
+//! - [`progress`]: the campaign's progress bar;
+//! - [`presets_cmd`]: the listing of `presets`.
+//!
+//! Below it: `wheeldiag-campaign` (campaigns), `wheeldiag-report` (plots, the paper report),
+//! `wheeldiag-session` (one run: simulate, diagnose a recording, traces, `diagnosis.json`),
+//! `wheeldiag-logs` (CSV / Parquet / MDF4), `wheeldiag-sim`, `wheeldiag-core`. Errors are
+//! typed in those crates and become `anyhow` errors here; `{e:#}` prints each with its causes.
+
+mod campaign_cmd;
+mod cli;
+mod presets_cmd;
+mod progress;
 
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    let cli = wheeldiag::cli::Cli::parse();
-    match wheeldiag::cli::run(cli) {
+    let cli = cli::Cli::parse();
+    match cli::run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -4,7 +4,7 @@
 //! `--jobs 1` / `--jobs 2` scaling are measured with the CLI (see BENCHMARKS.md).
 
 use std::sync::atomic::{AtomicU64, Ordering};
-use wheeldiag::campaign::exec::{Campaign, Variant, run_one};
+use wheeldiag_campaign::exec::{Campaign, Variant, run_one};
 
 fn main() {
     divan::main();

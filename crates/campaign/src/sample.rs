@@ -3,7 +3,7 @@
 //! re-made alone, on any machine, in any order; each run is written as scenario text
 //! (spec/scenario.md), the same text `wheeldiag simulate` accepts.
 
-use super::spec::{CampaignSpec, Longitudinal, Manoeuvre, Range};
+use crate::spec::{CampaignSpec, Longitudinal, Manoeuvre, Range};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};

@@ -3,10 +3,10 @@
 //! target family and the worst runs with the command that re-runs each one. One
 //! self-contained page (figures as base64 PNG data URIs), from `templates/campaign.html`.
 
-use super::exec::{Campaign, RunRecord, Shard, Variant};
-use super::metrics::{Metrics, VariantMetrics};
-use super::spec::{families, family};
-use anyhow::{Context, Result};
+use crate::exec::{Campaign, RunRecord, Shard, Variant};
+use crate::metrics::{Metrics, VariantMetrics};
+use crate::spec::{families, family};
+use crate::{Error, Result};
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD;
 use serde::Serialize;
@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use wheeldiag_report::plot::{Figure, Panel, Series, render_png_bytes};
 use wheeldiag_session::score::score;
 
-const TEMPLATE: &str = include_str!("../../templates/campaign.html");
+const TEMPLATE: &str = include_str!("../templates/campaign.html");
 
 #[derive(Serialize)]
 struct Headline {
@@ -105,7 +105,7 @@ fn headline(name: &str, description: &str, v: &VariantMetrics) -> Headline {
 }
 
 fn png(fig: &Figure<'_>, w: u32, h: u32) -> Result<String> {
-    let bytes = render_png_bytes(fig, w, h).context("figure")?;
+    let bytes = render_png_bytes(fig, w, h).map_err(Error::Figure)?;
     Ok(format!("data:image/png;base64,{}", STANDARD.encode(bytes)))
 }
 
@@ -321,8 +321,8 @@ pub fn render(
     };
     let mut env = minijinja::Environment::new();
     env.add_template("campaign.html", TEMPLATE)
-        .context("the campaign template does not parse")?;
+        .map_err(Error::TemplateParse)?;
     env.get_template("campaign.html")?
         .render(minijinja::value::Serde(&page))
-        .context("cannot render the campaign template")
+        .map_err(Error::TemplateRender)
 }

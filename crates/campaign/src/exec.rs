@@ -3,10 +3,9 @@
 //! (one observer feeding several [`DiagnosisRun`]s), all in memory. Runs go in parallel over
 //! a rayon pool; results come back sorted by run index, so they do not depend on `--jobs`.
 
-use super::sample::{RunPlan, fault_free_flags, plan};
-use super::spec::CampaignSpec;
-use anyhow::{Result, anyhow};
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::sample::{RunPlan, fault_free_flags, plan};
+use crate::spec::CampaignSpec;
+use crate::{Chain, Error, Result};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -151,7 +150,7 @@ impl Campaign {
             ..probe
         };
         let cfg = SimulateConfig::from_text(&base.scenario_toml(&spec, None), origin)?;
-        spec.driver.steer_model = super::spec::SteerModel::of(&cfg.model);
+        spec.driver.steer_model = crate::spec::SteerModel::of(&cfg.model);
         Ok(Campaign {
             fault_free: fault_free_flags(&spec),
             nominal: cfg.model,
@@ -219,9 +218,21 @@ pub struct ExecOptions {
     pub shard: Option<Shard>,
     /// Run every variant of [`Variant::ALL`], not only the full diagnoser.
     pub baseline: bool,
-    /// Show a progress bar on stderr.
-    pub progress: bool,
 }
+
+/// Hears how far [`execute`] is (the binary's progress bar); `()` hears nothing.
+pub trait Progress: Sync {
+    /// `runs` runs are about to start.
+    fn start(&self, runs: u64) {
+        let _ = runs;
+    }
+    /// One run finished (called from the worker threads, in any order).
+    fn run_done(&self) {}
+    /// Every run finished.
+    fn finish(&self) {}
+}
+
+impl Progress for () {}
 
 struct Multi {
     runs: Vec<DiagnosisRun>,
@@ -260,7 +271,9 @@ pub fn diagnose_variants(
 ) -> Result<BTreeMap<String, Vec<Event>>> {
     let cfg = SimulateConfig::from_text(text, origin)?;
     if cfg.scenario.kind != ScenarioKind::Vehicle {
-        return Err(anyhow!("{origin}: campaigns run vehicle scenarios"));
+        return Err(Error::NotVehicle {
+            origin: origin.to_string(),
+        });
     }
     let s = &cfg.scenario;
     let trace = TraceSpec {
@@ -327,13 +340,18 @@ pub fn run_one(c: &Campaign, index: u64, variants: &[Variant]) -> RunRecord {
         Err(e) => RunRecord {
             plan,
             events: BTreeMap::new(),
-            error: Some(format!("{e:#}")),
+            error: Some(Chain(&e).to_string()),
         },
     }
 }
 
-/// Runs the campaign's runs (or one shard's) in parallel; records sorted by index.
-pub fn execute(c: &Campaign, opts: &ExecOptions) -> Result<Vec<RunRecord>> {
+/// Runs the campaign's runs (or one shard's) in parallel, telling `progress`; records sorted by
+/// index.
+pub fn execute(
+    c: &Campaign,
+    opts: &ExecOptions,
+    progress: &dyn Progress,
+) -> Result<Vec<RunRecord>> {
     let indices: Vec<u64> = match opts.shard {
         Some(s) => s.indices(c.spec.runs).collect(),
         None => (0..c.spec.runs).collect(),
@@ -343,31 +361,23 @@ pub fn execute(c: &Campaign, opts: &ExecOptions) -> Result<Vec<RunRecord>> {
     } else {
         &[Variant::Full]
     };
-    let bar = if opts.progress {
-        ProgressBar::new(indices.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {per_sec}  ETA {eta}  {msg}")
-            .map_err(|e| anyhow!("progress bar: {e}"))?,
-    );
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(j) = opts.jobs {
         pool = pool.num_threads(j.max(1));
     }
-    let pool = pool.build().map_err(|e| anyhow!("thread pool: {e}"))?;
+    let pool = pool.build().map_err(Error::ThreadPool)?;
+    progress.start(indices.len() as u64);
     let mut records: Vec<RunRecord> = pool.install(|| {
         indices
             .par_iter()
             .map(|&i| {
                 let r = run_one(c, i, variants);
-                bar.inc(1);
+                progress.run_done();
                 r
             })
             .collect()
     });
-    bar.finish_and_clear();
+    progress.finish();
     records.sort_by_key(|r| r.plan.index);
     Ok(records)
 }

@@ -16,8 +16,8 @@
 //! Every sum runs over the records in index order, so the file is the same byte for byte
 //! however the runs were scheduled or sharded.
 
-use super::exec::{RunRecord, Variant};
-use super::spec::family;
+use crate::exec::{RunRecord, Variant};
+use crate::spec::family;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use wheeldiag_session::score::{InjectedFault, RunScore, score};
@@ -474,7 +474,7 @@ pub fn metrics(name: &str, seed: u64, records: &[RunRecord]) -> Metrics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::sample::{PlannedFault, RunPlan};
+    use crate::sample::{PlannedFault, RunPlan};
     use wheeldiag_session::diagnosis::Event;
 
     fn ev(fault: &str, at: f64) -> Event {

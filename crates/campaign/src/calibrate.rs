@@ -13,9 +13,9 @@
 //! thresholds (geometric mean of the k) are within 10 % of the longest candidate's, since a
 //! longer debounce only adds delay beyond that point.
 
-use super::exec::Campaign;
-use super::sample::plan;
-use anyhow::{Result, anyhow};
+use crate::exec::Campaign;
+use crate::sample::plan;
+use crate::{Error, Result};
 use rayon::prelude::*;
 use std::collections::VecDeque;
 use std::fmt::Write;
@@ -140,7 +140,10 @@ fn probe_run(c: &Campaign, index: u64, fail_times: &[f64]) -> Result<RunPeaks> {
     let vdt = 1.0 / s.rates.vehicle;
     let mdt = 1.0 / s.rates.motor_control;
     let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, cfg.diagnosis, vdt, mdt)
-        .map_err(|e| anyhow!("{}: diagnosis: {e}", p.name))?;
+        .map_err(|error| Error::Diagnoser {
+            run: p.name.clone(),
+            error,
+        })?;
     let n_of = |t: f64, dt: f64| ((t / dt).round() as usize).max(1);
     let low_n = 4 * n_of(cfg.diagnosis.low.debounce.fail_time, mdt);
     let mut probe = Probe {
@@ -190,19 +193,16 @@ fn kth_largest(mut v: Vec<f64>, k: usize) -> f64 {
 /// Runs the campaign fault-free and chooses thresholds and debounce.
 pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
     if o.fail_times.is_empty() || o.fail_times.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
-        return Err(anyhow!(
-            "debounce candidates must be positive times, got {:?}",
-            o.fail_times
-        ));
+        return Err(Error::BadDebounce(o.fail_times.clone()));
     }
     if !(o.margin >= 1.0 && o.margin.is_finite()) {
-        return Err(anyhow!("margin must be >= 1, got {}", o.margin));
+        return Err(Error::BadMargin(o.margin));
     }
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(j) = o.jobs {
         pool = pool.num_threads(j.max(1));
     }
-    let pool = pool.build().map_err(|e| anyhow!("thread pool: {e}"))?;
+    let pool = pool.build().map_err(Error::ThreadPool)?;
     let peaks: Vec<RunPeaks> = pool.install(|| {
         (0..c.spec.runs)
             .into_par_iter()
