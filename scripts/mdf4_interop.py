@@ -8,7 +8,7 @@ mismatch:
 1. asammdf -> wheeldiag, data types: a log of float64/float32/int16 with a linear conversion/
    uint8/int64/uint32 channels, invalidation bits and NaN values, written by asammdf with
    compression 0, 1 and 2 and small data blocks (so ##DL, ##HL, ##DZ and transposed ##DZ
-   appear), read through `log_dump` (wheeldiag::log::open).
+   appear), read through `log_dump` (wheeldiag_logs::open).
 2. asammdf -> wheeldiag, recordings: the CSV recording of a simulated drive converted to MDF4 by
    asammdf (vehicle.mf4 and motor_W.mf4, `t` as master, missing GPS samples as invalidation
    bits), compressions 0/1/2; `log_dump` must give the CSV's values, and `wheeldiag diagnose`

@@ -8,7 +8,8 @@
 //!   [`simulate::execute`] (files) and [`simulate::run_in_memory`] (tests, campaigns);
 //! - [`diagnose`]: a recording replayed (`wheeldiag diagnose`) through the same session;
 //! - [`diagnose_run`]: the session itself, [`diagnose_run::DiagnosisRun`], fed sample by
-//!   sample, with its residual traces and events; `[diagnosis]` settings ([`diagnose_run::configure`]);
+//!   sample, with its residual traces and events; the `[diagnosis]` settings
+//!   ([`diagnose_run::configure`]);
 //! - [`collect`]: the run observer writing the traces and the recording, keeping plot columns;
 //! - [`replay`]: a recording folder's logs merged by time into live sample order, each log on
 //!   its own thread (motor low levels there too: [`replay::MotorLane`]);

@@ -1,9 +1,9 @@
 //! Replay of a recording folder (`spec/channels.md`): its logs, in any format of
 //! [`wheeldiag_logs`], streamed and merged by time into the sample order of a live run (at one
 //! instant the vehicle sample first, then the motors in wheel order), with the channel map and
-//! unit scales of `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser as missing
-//! (`NaN`) samples at the log's nominal rate, never interpolated; time that does not increase is
-//! an error naming the file and row.
+//! unit scales of `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser
+//! as missing (`NaN`) samples at the log's nominal rate, never interpolated; time that does not
+//! increase is an error naming the file and row.
 //!
 //! Threads: each log is read on its own thread, and each motor log's samples go through that
 //! motor's [`MotorLane`] there (the low level, its trace); the merge on the caller's thread

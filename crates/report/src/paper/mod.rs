@@ -5,9 +5,9 @@
 //!
 //! The page shows, per experiment: the scenario's description, the injected faults, the
 //! diagnosed events of `diagnosis.json`, a verdict per fault by the scoring rules of
-//! `spec/diagnosis-output.md` ([`wheeldiag_session::score`]) and the run's figures; at the top a summary
-//! table, the seed paper's Tables 1, 2, 3 and 6 as the diagnoser holds them ([`tables`]) and
-//! figure 2, the tire fit ([`tirefit`]). `OUT` appears whole or not at all.
+//! `spec/diagnosis-output.md` ([`wheeldiag_session::score`]) and the run's figures; at the top
+//! a summary table, the seed paper's Tables 1, 2, 3 and 6 as the diagnoser holds them
+//! ([`tables`]) and figure 2, the tire fit ([`tirefit`]). `OUT` appears whole or not at all.
 
 pub mod tables;
 pub mod tirefit;
