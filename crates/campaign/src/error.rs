@@ -30,9 +30,6 @@ pub enum Error {
     /// The campaign file does not validate.
     #[error(transparent)]
     Spec(#[from] crate::spec::SpecError),
-    /// A trace cannot be written.
-    #[error(transparent)]
-    Log(#[from] wheeldiag_logs::LogError),
     /// A run's scenario, diagnosis or output failed.
     #[error(transparent)]
     Session(#[from] wheeldiag_session::Error),

@@ -240,8 +240,8 @@ struct Multi {
 }
 
 impl Multi {
-    fn keep(&mut self, r: Result<(), wheeldiag_logs::LogError>) -> ControlFlow<()> {
-        wheeldiag_session::collect::keep_error(&mut self.error, r.map_err(Into::into))
+    fn keep(&mut self, r: wheeldiag_session::Result<()>) -> ControlFlow<()> {
+        wheeldiag_session::collect::keep_error(&mut self.error, r)
     }
 }
 

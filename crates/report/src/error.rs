@@ -63,8 +63,8 @@ pub enum Error {
     Scenario {
         /// The scenario file.
         path: PathBuf,
-        /// Why (boxed: the session's error is large).
-        source: Box<wheeldiag_session::Error>,
+        /// Why.
+        source: wheeldiag_session::Error,
     },
     /// A session step (validation, output folder) failed.
     #[error(transparent)]

@@ -156,7 +156,7 @@ impl Collector {
                     motor_stride,
                 )
             })
-            .collect::<Result<_, wheeldiag_logs::LogError>>()?;
+            .collect::<Result<_>>()?;
         let recorder = if let (Some(format), Some(dir)) = (record, dir) {
             Some(Recorder::create(
                 &dir.join("record"),
@@ -356,8 +356,8 @@ impl Observer for Collector {
 }
 
 /// An observer callback's result as the run loop's answer: an error is kept in `slot` and
-/// stops the run.
-pub fn keep_error(slot: &mut Option<Error>, r: Result<()>) -> ControlFlow<()> {
+/// stops the run. (Generic, so that it inlines into the observers of other crates.)
+pub fn keep_error<E>(slot: &mut Option<E>, r: Result<(), E>) -> ControlFlow<()> {
     match r {
         Ok(()) => ControlFlow::Continue(()),
         Err(e) => {

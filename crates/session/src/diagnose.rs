@@ -12,7 +12,7 @@ use crate::replay::{
 };
 use crate::simulate::DrawFigures;
 use crate::table::Table;
-use crate::{Error, Result};
+use crate::{ErrorKind, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
@@ -156,7 +156,7 @@ impl MotorLane for Lane {
         tr.drive.vq = s.vq;
         self.plot.push(&motor_trace_row(s, &tr))?;
         match &mut self.low {
-            Some(l) => Ok(l.sample(s)?),
+            Some(l) => l.sample(s),
             None => Ok(None),
         }
     }
@@ -233,7 +233,7 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
     let rec = &cfg.recording;
     let meta = &rec.meta;
     let origin = || format!("{}/meta.toml", rec.dir.display());
-    let invalid = |error| Error::Scenario {
+    let invalid = |error| ErrorKind::Scenario {
         origin: origin(),
         error,
     };
@@ -241,9 +241,9 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
     let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor).map_err(invalid)?;
     let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
     let mut config = DiagnoserConfig::default();
-    configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| Error::Settings {
+    configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| ErrorKind::Settings {
         origin: origin(),
-        error: Box::new(error),
+        error,
     })?;
     let rates = meta.rates.unwrap_or_default();
     let (v_rows, m_rows) = rows_hint(rec)?;
@@ -292,7 +292,7 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
     let diagnosis = DiagnosisFile::new(&name, summary.duration, events);
     std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     if cfg.plots {
-        figures(&scenario, &collector, &dir).map_err(Error::Figures)?;
+        figures(&scenario, &collector, &dir).map_err(ErrorKind::Figures)?;
     }
     let out = out.commit()?;
     Ok(DiagnoseReport {

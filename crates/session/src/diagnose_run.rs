@@ -6,7 +6,7 @@
 use crate::collect::motor_slot;
 use crate::diagnosis::Event;
 use crate::table::Table;
-use crate::{Error, Result, SettingError};
+use crate::{ErrorKind, Result, SettingError};
 use std::path::Path;
 use wheeldiag_core::integrated::{
     DiagnosedEvent, DiagnosedFault, Diagnoser, DiagnoserConfig, residual_names,
@@ -17,7 +17,6 @@ use wheeldiag_core::lowlevel::{LowLevelDiagnoser, LowLevelOutput, SLOTS};
 use wheeldiag_core::motor::MotorModel;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
-use wheeldiag_logs::LogError;
 use wheeldiag_sim::drive::MotorParams;
 use wheeldiag_sim::scenario::Override;
 
@@ -178,7 +177,7 @@ impl LowLevelLane {
     pub fn sample(
         &mut self,
         s: &MotorSample,
-    ) -> Result<Option<Box<EventChanges<FaultTarget, SLOTS>>>, LogError> {
+    ) -> Result<Option<Box<EventChanges<FaultTarget, SLOTS>>>> {
         let out = self.low.step(s);
         if let Some(t) = &mut self.trace {
             t.push(&low_trace_row(out))?;
@@ -212,7 +211,7 @@ impl DiagnosisRun {
         trace: &TraceSpec<'_>,
     ) -> Result<Self> {
         let diag = Diagnoser::new_vehicle(model, motor, config, vehicle_dt, motor_dt)
-            .map_err(Error::Diagnoser)?;
+            .map_err(ErrorKind::Diagnoser)?;
         let high_trace = if trace.traces {
             Some(Table::new(
                 RESIDUAL_TRACE.to_vec(),
@@ -233,7 +232,7 @@ impl DiagnosisRun {
         motor_dt: f64,
         trace: &TraceSpec<'_>,
     ) -> Result<Self> {
-        let diag = Diagnoser::new_bench(motor, config, motor_dt).map_err(Error::Diagnoser)?;
+        let diag = Diagnoser::new_bench(motor, config, motor_dt).map_err(ErrorKind::Diagnoser)?;
         Self::build(diag, None, vec!["bench"], trace)
     }
 
@@ -257,7 +256,7 @@ impl DiagnosisRun {
                     trace.motor_stride,
                 )
             })
-            .collect::<Result<_, LogError>>()?;
+            .collect::<Result<_>>()?;
         Ok(DiagnosisRun {
             diag,
             open: Vec::new(),
@@ -281,8 +280,10 @@ impl DiagnosisRun {
         }
     }
 
-    /// Diagnoses one motor sample of `motor`.
-    pub fn motor_sample(&mut self, motor: MotorId, s: &MotorSample) -> Result<(), LogError> {
+    /// Diagnoses one motor sample of `motor`. (`inline`: it runs 80 000 times per simulated
+    /// second, and its callers are in other crates, e.g. the campaign's observer.)
+    #[inline]
+    pub fn motor_sample(&mut self, motor: MotorId, s: &MotorSample) -> Result<()> {
         let bench = self.diag.is_bench();
         // By reference: the output with its change list is a few hundred bytes, and this runs
         // 80 000 times per simulated second.
@@ -349,7 +350,7 @@ impl DiagnosisRun {
     }
 
     /// Diagnoses one vehicle sample.
-    pub fn vehicle_sample(&mut self, s: &VehicleSample) -> Result<(), LogError> {
+    pub fn vehicle_sample(&mut self, s: &VehicleSample) -> Result<()> {
         let out = *self.diag.step_vehicle(s);
         self.record(out.changes.iter());
         let (Some(high), Some(trace)) = (self.diag.high_level(), self.high_trace.as_mut()) else {
@@ -397,7 +398,7 @@ impl DiagnosisRun {
     }
 
     /// Flushes the traces and returns every event, open ones with `cleared_at = null`.
-    pub fn finish(&mut self) -> Result<Vec<Event>, LogError> {
+    pub fn finish(&mut self) -> Result<Vec<Event>> {
         if let Some(t) = &mut self.high_trace {
             t.finish()?;
         }

@@ -14,10 +14,48 @@ pub type BoxError = Box<dyn std::error::Error + Send + Sync>;
 /// A result of this crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// Why a run, a replay or its output failed.
+/// Why a run, a replay or its output failed: an [`ErrorKind`], boxed, so that a `Result` of
+/// the per-sample calls stays one word (as `anyhow`'s was) and costs nothing on the way up the
+/// observers of a run.
+#[derive(Debug, thiserror::Error)]
+#[error(transparent)]
+pub struct Error(Box<ErrorKind>);
+
+impl Error {
+    /// What went wrong.
+    pub fn kind(&self) -> &ErrorKind {
+        &self.0
+    }
+
+    /// What went wrong, by value.
+    pub fn into_kind(self) -> ErrorKind {
+        *self.0
+    }
+}
+
+macro_rules! from {
+    ($($t:ty),*) => {$(
+        impl From<$t> for Error {
+            fn from(e: $t) -> Self {
+                Error(Box::new(e.into()))
+            }
+        }
+    )*};
+}
+
+from!(
+    ErrorKind,
+    std::io::Error,
+    LogError,
+    RunError,
+    serde_json::Error,
+    toml::ser::Error
+);
+
+/// What went wrong in a run, a replay or its output.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
-pub enum Error {
+pub enum ErrorKind {
     /// A file or folder cannot be read, created, replaced or moved (`action` says which).
     #[error("cannot {action} {}", path.display())]
     File {
@@ -47,8 +85,8 @@ pub enum Error {
     Settings {
         /// The file.
         origin: String,
-        /// Which setting and why (boxed: it is large, and rare).
-        error: Box<SettingError>,
+        /// Which setting and why.
+        error: SettingError,
     },
     /// The diagnoser refused its settings.
     #[error("diagnosis: {0}")]

@@ -16,7 +16,7 @@
 //! - [`record`]: the logs of spec/channels.md (`--record`);
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md); [`score`]: its scoring rules;
 //! - [`output`], [`table`]: atomic output folders, trace tables;
-//! - [`Error`]: what can go wrong, naming the file, key or line.
+//! - [`Error`] ([`ErrorKind`]): what can go wrong, naming the file, key or line.
 
 pub mod collect;
 pub mod diagnose;
@@ -30,4 +30,4 @@ pub mod score;
 pub mod simulate;
 pub mod table;
 
-pub use error::{BoxError, Error, MapProblem, Result, RowProblem, SettingError};
+pub use error::{BoxError, Error, ErrorKind, MapProblem, Result, RowProblem, SettingError};

@@ -3,12 +3,12 @@
 //! folder). Dropped without commit (an error, a panic, Ctrl-C unwinding), the partial folder is
 //! removed, so a failed run leaves nothing behind.
 
-use crate::{Error, Result};
+use crate::{ErrorKind, Result};
 use std::path::{Path, PathBuf};
 
-fn file_error(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> Error {
+fn file_error(action: &'static str, path: &Path) -> impl FnOnce(std::io::Error) -> ErrorKind {
     let path = path.to_path_buf();
-    move |source| Error::File {
+    move |source| ErrorKind::File {
         action,
         path,
         source,
@@ -28,7 +28,7 @@ impl OutputDir {
     pub fn create(target: &Path) -> Result<Self> {
         let name = target
             .file_name()
-            .ok_or_else(|| Error::Unnamed(target.to_path_buf()))?
+            .ok_or_else(|| ErrorKind::Unnamed(target.to_path_buf()))?
             .to_string_lossy()
             .into_owned();
         let parent = match target.parent() {
@@ -36,7 +36,7 @@ impl OutputDir {
             _ => PathBuf::from("."),
         };
         if target.exists() && !target.is_dir() {
-            return Err(Error::NotAFolder(target.to_path_buf()));
+            return Err(ErrorKind::NotAFolder(target.to_path_buf()).into());
         }
         std::fs::create_dir_all(&parent).map_err(file_error("create", &parent))?;
         let partial = parent.join(format!(".{name}.partial-{}", std::process::id()));

@@ -2,7 +2,7 @@
 //! per wheel (or `motor_bench.EXT`) and `meta.toml`, in any format of [`wheeldiag_logs`].
 //! Values are written exactly, so a replay reads back the very samples the live diagnoser saw.
 
-use crate::{Error, Result};
+use crate::{ErrorKind, Result};
 use std::path::Path;
 use wheeldiag_core::{MotorSample, VehicleSample};
 use wheeldiag_logs::{self as log, Format, RowSink};
@@ -39,7 +39,7 @@ impl Recorder {
     /// Opens the logs in `dir`: `vehicle.EXT` if `vehicle`, and `motor_NAME.EXT` for each motor
     /// name (`fl`, ..., or `bench`).
     pub fn create(dir: &Path, format: Format, vehicle: bool, motors: &[&str]) -> Result<Self> {
-        std::fs::create_dir_all(dir).map_err(|source| Error::File {
+        std::fs::create_dir_all(dir).map_err(|source| ErrorKind::File {
             action: "create",
             path: dir.to_path_buf(),
             source,

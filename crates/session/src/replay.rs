@@ -10,7 +10,7 @@
 //! sees the vehicle rows and only what the lanes return, in the same time order.
 
 use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
-use crate::{Error, MapProblem, Result, RowProblem};
+use crate::{Error, ErrorKind, MapProblem, Result, RowProblem};
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -48,7 +48,7 @@ fn find_log(dir: &Path, stem: &str) -> Option<PathBuf> {
 pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> {
     let mut map = BTreeMap::new();
     for e in entries {
-        let bad = |problem| Error::Map {
+        let bad = |problem| ErrorKind::Map {
             entry: e.clone(),
             problem,
         };
@@ -69,7 +69,7 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
             .chain(MOTOR_COLUMNS.iter())
             .any(|c| *c == ours.trim());
         if !known {
-            return Err(bad(MapProblem::UnknownChannel(ours.to_string())));
+            return Err(bad(MapProblem::UnknownChannel(ours.to_string())).into());
         }
         map.insert(
             ours.trim().to_string(),
@@ -88,7 +88,7 @@ impl Recording {
     pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
         let meta_path = dir.join("meta.toml");
         let text = crate::simulate::read_text(&meta_path)?;
-        let mut meta = parse_meta(&text).map_err(|error| Error::Scenario {
+        let mut meta = parse_meta(&text).map_err(|error| ErrorKind::Scenario {
             origin: meta_path.display().to_string(),
             error,
         })?;
@@ -108,10 +108,10 @@ impl Recording {
         };
         match meta.kind {
             ScenarioKind::Vehicle if vehicle.is_none() => {
-                return Err(Error::NoVehicleLog(dir.to_path_buf()));
+                return Err(ErrorKind::NoVehicleLog(dir.to_path_buf()).into());
             }
             ScenarioKind::MotorBench if motors.is_empty() => {
-                return Err(Error::NoMotorLog(dir.to_path_buf()));
+                return Err(ErrorKind::NoMotorLog(dir.to_path_buf()).into());
             }
             _ => {}
         }
@@ -213,19 +213,20 @@ impl<const N: usize> MappedLog<N> {
             missing |= slot.is_nan();
         }
         let t = out.first().copied().unwrap_or(f64::NAN);
-        let bad = |problem| Error::Row {
+        let bad = |problem| ErrorKind::Row {
             path: self.src.path().to_path_buf(),
             row: self.row,
             problem,
         };
         if !t.is_finite() {
-            return Err(bad(RowProblem::NoTime));
+            return Err(bad(RowProblem::NoTime).into());
         }
         if t <= self.last_t {
             return Err(bad(RowProblem::Backwards {
                 from: self.last_t,
                 to: t,
-            }));
+            })
+            .into());
         }
         if missing {
             self.flagged += 1;
@@ -235,7 +236,7 @@ impl<const N: usize> MappedLog<N> {
             Some(dt) if self.last_t.is_finite() && t - self.last_t > GAP_PERIODS * dt => {
                 let gap = ((t - self.last_t) / dt).round() as u64 - 1;
                 if gap > MAX_GAP_SAMPLES {
-                    return Err(bad(RowProblem::Gap(t - self.last_t)));
+                    return Err(bad(RowProblem::Gap(t - self.last_t)).into());
                 }
                 if gap > 0 {
                     self.gap_left = gap;
@@ -503,7 +504,7 @@ impl<T: Send> Stream<T> {
                 Ok(Msg::Rows(b)) => self.batch = VecDeque::from(b),
                 Ok(Msg::End(e)) => self.end = Some(e),
                 Ok(Msg::Failed(e)) => return Err(e),
-                Err(_) => return Err(Error::ReaderStopped),
+                Err(_) => return Err(ErrorKind::ReaderStopped.into()),
             }
         }
     }
@@ -520,10 +521,11 @@ pub fn replay<L: MotorLane>(
     sink: &mut impl SampleSink<L::Item>,
 ) -> Result<(ReplaySummary, Vec<L>)> {
     if lanes.len() != rec.motors.len() {
-        return Err(Error::Lanes {
+        return Err(ErrorKind::Lanes {
             lanes: lanes.len(),
             logs: rec.motors.len(),
-        });
+        }
+        .into());
     }
     let channels = &rec.meta.channels;
     let rates = rec.meta.rates;
@@ -580,7 +582,11 @@ pub fn replay<L: MotorLane>(
         let summary = merge(rec, vehicle, streams, sink);
         let lanes = handles
             .into_iter()
-            .map(|h| h.join().map(|m| m.lane).map_err(|_| Error::ReaderPanicked))
+            .map(|h| {
+                h.join()
+                    .map(|m| m.lane)
+                    .map_err(|_| Error::from(ErrorKind::ReaderPanicked))
+            })
             .collect::<Result<Vec<_>>>();
         Ok((summary?, lanes?))
     })

@@ -6,7 +6,7 @@ use crate::collect::Collector;
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::diagnosis::DiagnosisFile;
 use crate::output::OutputDir;
-use crate::{BoxError, Error, Result};
+use crate::{BoxError, ErrorKind, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
@@ -48,10 +48,13 @@ pub type DrawFigures<'a> =
 
 /// Reads a text file, naming it in the error.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::File {
-        action: "read",
-        path: path.to_path_buf(),
-        source,
+    std::fs::read_to_string(path).map_err(|source| {
+        ErrorKind::File {
+            action: "read",
+            path: path.to_path_buf(),
+            source,
+        }
+        .into()
     })
 }
 
@@ -63,7 +66,7 @@ pub fn load_scenario(path: &Path) -> Result<(Scenario, Setup)> {
 
 /// Validates a scenario's text; `origin` (a file name) prefixes the errors.
 pub fn scenario_from_text(text: &str, origin: &str) -> Result<(Scenario, Setup)> {
-    let invalid = |error| Error::Scenario {
+    let invalid = |error| ErrorKind::Scenario {
         origin: origin.to_string(),
         error,
     };
@@ -119,9 +122,9 @@ impl SimulateConfig {
         let mut model = wheeldiag_sim::nominal::vehicle_model(&setup.vehicle, &setup.motor);
         let mut diagnosis = DiagnoserConfig::default();
         crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis).map_err(
-            |error| Error::Settings {
+            |error| ErrorKind::Settings {
                 origin: origin.to_string(),
-                error: Box::new(error),
+                error,
             },
         )?;
         Ok(SimulateConfig {
@@ -244,7 +247,7 @@ pub fn execute(cfg: &SimulateConfig, figures: DrawFigures<'_>) -> Result<Simulat
     }
     let plots = if cfg.plots {
         figures(&cfg.scenario, &collector, &dir)
-            .map_err(Error::Figures)?
+            .map_err(ErrorKind::Figures)?
             .into_iter()
             .filter_map(|p| p.file_name().map(PathBuf::from))
             .collect()

@@ -2,9 +2,10 @@
 //! memory for the plots (at most about [`KEEP_ROWS`] rows, so memory stays flat however long
 //! the run).
 
+use crate::Result;
 use std::path::Path;
+use wheeldiag_logs::RowSink;
 use wheeldiag_logs::csv::CsvSink;
-use wheeldiag_logs::{LogError, RowSink};
 
 /// Rows kept in memory for plotting, at most (about).
 pub const KEEP_ROWS: u64 = 40_000;
@@ -27,7 +28,7 @@ impl Table {
         path: Option<&Path>,
         expected_rows: u64,
         csv_stride: u64,
-    ) -> Result<Self, LogError> {
+    ) -> Result<Self> {
         let csv = match path {
             Some(p) => Some(CsvSink::create(p, &names)?),
             None => None,
@@ -60,7 +61,7 @@ impl Table {
     }
 
     /// Appends one row (`values` in column order).
-    pub fn push(&mut self, values: &[f64]) -> Result<(), LogError> {
+    pub fn push(&mut self, values: &[f64]) -> Result<()> {
         if self.rows % self.csv_stride == 0
             && let Some(csv) = &mut self.csv
         {
@@ -86,7 +87,7 @@ impl Table {
     }
 
     /// Flushes the CSV file.
-    pub fn finish(&mut self) -> Result<(), LogError> {
+    pub fn finish(&mut self) -> Result<()> {
         if let Some(csv) = self.csv.take() {
             Box::new(csv).finish()?;
         }

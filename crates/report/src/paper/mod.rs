@@ -425,7 +425,7 @@ pub fn execute(cfg: &PaperConfig, mut progress: impl FnMut(&str)) -> Result<Pape
             simulate(&run, &|s, c, d| Ok(crate::figures::draw(s, c, d)?)).map_err(|source| {
                 Error::Scenario {
                     path: run.path.clone(),
-                    source: Box::new(source),
+                    source,
                 }
             })?;
         let s = &run.scenario;
