@@ -64,6 +64,35 @@ def inverter_table_accepted(wd):
         raise RuntimeError(f"wheeldiag diagnose failed on a probe recording: {r.stderr.strip()}")
 
 
+def window_stats(trace_path, start, end, names, level=None):
+    """Per residual: the largest |r| / threshold in [start, end] (with |r| and the threshold
+    there), largest first: how far a fault's residuals got."""
+    a = np.genfromtxt(trace_path, delimiter=",", names=True)
+    m = (a["t"] >= start) & (a["t"] <= end)
+    out = []
+    for r in names:
+        col = (level or {}).get(r, r)
+        v = np.abs(a[col][m])
+        th = a["th" + r[1:]][m]
+        ok = th > 0
+        if not np.any(ok):
+            continue
+        ratio = np.where(ok, v / np.where(ok, th, 1.0), 0.0)
+        k = int(np.argmax(ratio))
+        out.append(dict(residual=r, ratio=round(float(ratio[k]), 3), value=round(float(v[k]), 4), threshold=round(float(th[k]), 4), at=float(a["t"][m][k])))
+    out.sort(key=lambda x: -x["ratio"])
+    return out
+
+
+def annotate(sc, trace_path, names, level=None, top=3):
+    """Adds each fault's window residuals, and each false alarm's residuals at its time."""
+    for f in sc["faults"]:
+        f["window"] = window_stats(trace_path, f["start"], f["end"], names, level)[:top]
+    for a in sc["false_alarms"]:
+        t = a["detected_at"]
+        a["window"] = window_stats(trace_path, t - 0.05, t, names, level)[:top]
+
+
 # --- drives ------------------------------------------------------------------------------
 
 
@@ -160,6 +189,7 @@ def run_drives(args, wd, out, inverter, results):
             recording.write_drive_recording(rec, name, sim, p, d, faults, SEED + 100 * idx + vi, inverter, comment)
             diag = diagnose(wd, rec, out / "diag" / name)
             sc = score.score(diag["events"], faults, diag["duration"])
+            annotate(sc, out / "diag" / name / "trace" / "lowlevel_bench.csv", ["r13", "r14"], level={"r13": "level13", "r14": "level14"})
             entry = dict(
                 plant=f"{sim}-{motor}",
                 kind="drive",
@@ -265,6 +295,7 @@ def run_vehicles(args, wd, out, results):
             (rec / "meta.toml").write_text(vehicles.vehicle_meta(name, veh, comment, stock))
             diag = diagnose(wd, rec, out / "diag" / name)
             sc = score.score(diag["events"], faults, diag["duration"])
+            annotate(sc, out / "diag" / name / "trace" / "residuals.csv", HIGH)
             entry = dict(
                 plant=f"commonroad-v{veh}",
                 kind="vehicle",

@@ -62,6 +62,12 @@ def line(sc):
     return "; ".join(parts)
 
 
+def _window(w):
+    if not w:
+        return "-"
+    return ", ".join(f"{x['residual']} {x['value']:.3g} / th {x['threshold']:.3g} at {x['at']:.3f} s" for x in w)
+
+
 def _fmt(x, n=2):
     return "-" if x is None else f"{x:.{n}f}"
 
@@ -179,10 +185,10 @@ def markdown(s):
                 any_ = True
                 a = f["answer"]
                 what = "missed" if a is None else f"detected as {a['fault']} at {a['detected_at']:.4f} s ({', '.join(a['residuals'])})" + (f", candidates {a['candidates']}" if a.get("candidates") else "")
-                out.append(f"- {r['name']}: {f['target']} {f['kind']} {f['value']:.4g} [{f['start']}, {f['end']}] s {what}")
+                out.append(f"- {r['name']}: {f['target']} {f['kind']} {f['value']:.4g} [{f['start']}, {f['end']}] s {what}; in the window: {_window(f.get('window'))}")
         for a in r["score"]["false_alarms"]:
             any_ = True
-            out.append(f"- {r['name']}: false alarm {a['fault']} at {a['detected_at']:.4f} s (cleared {a['cleared_at']}), residuals {', '.join(a['residuals'])}" + (f", candidates {a['candidates']}" if a.get("candidates") else ""))
+            out.append(f"- {r['name']}: false alarm {a['fault']} at {a['detected_at']:.4f} s (cleared {a['cleared_at']}), residuals {', '.join(a['residuals'])}" + (f", candidates {a['candidates']}" if a.get("candidates") else "") + f"; over the 50 ms before: {_window(a.get('window'))}")
     if not any_:
         out.append("None.")
     out.append("")
