@@ -76,7 +76,8 @@ def mtpa(p, t_ref):
 
 def field_weakened(p, t_ref, omega_e, v_lim):
     """MTPA currents, moved along the constant-torque curve to more negative i_d where the
-    steady-state voltage would exceed `v_lim` (a grid search, 0.5 % of i_max steps)."""
+    steady-state voltage would exceed `v_lim` (a grid search, 0.5 % of i_max steps); where no
+    current within i_max meets it, the one of the smallest voltage."""
     i_d, i_q = mtpa(p, t_ref)
     r, ld, lq, psi = p["r"], p["ld"], p["lq"], p["phi_m"]
     grid = -np.linspace(0.0, p["i_max"], 201)
@@ -89,14 +90,18 @@ def field_weakened(p, t_ref, omega_e, v_lim):
             vq = r * iqq + omega_e[k] * (ld * idd + psi)
             return math.hypot(vd, vq)
 
-        if vmag(i_d[k], i_q[k]) <= v_lim:
+        best = vmag(i_d[k], i_q[k])
+        if best <= v_lim:
             continue
         for idd in grid[grid < i_d[k]]:
             iqq = t_ref[k] / (1.5 * p["np"] * (psi + (ld - lq) * idd))
             if math.hypot(idd, iqq) > p["i_max"]:
                 break
-            if vmag(idd, iqq) <= v_lim:
-                i_d[k], i_q[k] = idd, iqq
+            v = vmag(idd, iqq)
+            if v < best:
+                # where the voltage cannot be met within i_max, as close as the current allows
+                best, i_d[k], i_q[k] = v, idd, iqq
+            if v <= v_lim:
                 break
     return i_d, i_q
 
