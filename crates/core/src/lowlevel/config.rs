@@ -10,6 +10,7 @@
 //! | `lowlevel.inverter.memory` | memory of the fit of the dead-time voltage and the flux error ([`super::voltage_error`]; 0: the declared values as they are) | s | 10 |
 //! | `lowlevel.inverter.c_dt_learned` | relative uncertainty left of a learnt dead-time voltage | - | 0.1 |
 //! | `lowlevel.inverter.learn_max` | upper bound of the learnt dead-time voltage | fraction of `v_dc` | 0.03 |
+//! | `lowlevel.inverter.min_current` | the fit takes samples above this current | fraction of `i_max` | 0.1 |
 //! | `lowlevel.inverter.hold_time` | the learning is held this long after a flag | s | 0.05 |
 //! | `lowlevel.inverter.start_tc` | output injection of the model current while an undeclared dead time is learnt, fading as it is (0: off) | s | 0.002 |
 //! | `lowlevel.threshold.c_phi_learned` | relative uncertainty of the learnt `φ_m` (plus angle offset, rad) | - | 0.015 |
@@ -93,6 +94,8 @@ pub struct LowLevelConfig {
     pub dead_time_max: f64,
     /// `lowlevel.inverter.hold_time`, s.
     pub dead_time_hold: f64,
+    /// `lowlevel.inverter.min_current`, fraction of `i_max`.
+    pub learn_min_current: f64,
     /// `lowlevel.inverter.start_tc`, s.
     pub dead_time_start_tc: f64,
     /// `lowlevel.threshold.c_phi_learned`, -.
@@ -142,6 +145,7 @@ impl Default for LowLevelConfig {
             c_dt_learned: 0.1,
             dead_time_max: 0.03,
             dead_time_hold: 0.05,
+            learn_min_current: 0.1,
             dead_time_start_tc: 0.002,
             c_phi_learned: 0.015,
             fixed_threshold: false,
@@ -213,7 +217,7 @@ impl LowLevelConfig {
             resistance_floor: self.c_r_learned.min(self.c_r) * m.r,
             memory: self.dead_time_memory,
             hold_time: self.dead_time_hold,
-            band: m.dead_time_band,
+            min_current: self.learn_min_current * m.i_max,
         }
     }
 
@@ -242,6 +246,7 @@ impl LowLevelConfig {
                 }
             }
             "inverter.hold_time" => self.dead_time_hold = nonneg(value)?,
+            "inverter.min_current" => self.learn_min_current = nonneg(value)?,
             "inverter.start_tc" => self.dead_time_start_tc = nonneg(value)?,
             "threshold.c_phi_learned" => self.c_phi_learned = nonneg(value)?,
             "threshold.c_r_learned" => self.c_r_learned = nonneg(value)?,

@@ -397,12 +397,16 @@ impl LowLevelDiagnoser {
         }
         let omega_e = self.np * h.omega_r;
         let learnt = self.learner.uncertainty();
-        // The fit learns the dead time above `FIT_BANDS` bands only; below, the uncertainty of
-        // the band's shape (`c_dt Δv̂`: a current-sensor offset of 0.4 A moves the dead-time
-        // vector there by 0.4 V on the AC6) comes back in full, and above as `FIT_BANDS i_b / |î|`.
+        // The fit learns the dead time while every phase is outside the band; the uncertainty
+        // of the band's shape (`c_dt Δv̂`: a current-sensor offset of 0.4 A moves the dead-time
+        // vector there by 0.4 V on the AC6) comes back as the share of the period a phase spends
+        // in the band, about `2 i_b / |î|`, and in full below twice the band.
         let mag = libm::fabs(g.x.d) + libm::fabs(g.x.q);
-        let fit_min = voltage_error::FIT_BANDS * self.band;
-        let in_band = if mag > fit_min { fit_min / mag } else { 1.0 };
+        let in_band = if mag > 2.0 * self.band {
+            2.0 * self.band / mag
+        } else {
+            1.0
+        };
         let band_shape = self.c_dt * self.learner.dead_time() - learnt.dead_time;
         let uncertainty = Uncertainty {
             learned_r: g.learned,
@@ -426,6 +430,7 @@ impl LowLevelDiagnoser {
             omega_e,
             self.learner.dead_time(),
             &uncertainty,
+            y.map_or(f64::INFINITY, |y| libm::fabs(y.d) + libm::fabs(y.q)),
         );
         out.r_theta = r_theta;
         out.threshold_theta = th_theta;

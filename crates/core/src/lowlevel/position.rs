@@ -197,10 +197,24 @@ impl PositionThreshold {
     }
 
     /// The threshold (V) at model current `(id, iq)` (A) and electrical speed `omega_e`
-    /// (rad/s), with the model's dead-time voltage `dv` (V) and its uncertainty `u`; once per
-    /// step.
+    /// (rad/s), with the model's dead-time voltage `dv` (V) and its uncertainty `u`, and the
+    /// measured current's magnitude `y_mag` (`|y_d| + |y_q|`, A; ∞ without a measurement);
+    /// once per step.
+    ///
+    /// The share of the period in the band takes the smaller of the model's and the measured
+    /// current: at a few amperes the free-running model can be 8-10 A off (a dead time learnt
+    /// 3 % low at a cruise's low speed, where 1 V is 33 A), and the larger current halved the
+    /// band term there (a position false alarm at 10 m/s); a position fault leaves `|y|` alone.
     #[inline]
-    pub fn update(&mut self, id: f64, iq: f64, omega_e: f64, dv: f64, u: &Uncertainty) -> f64 {
+    pub fn update(
+        &mut self,
+        id: f64,
+        iq: f64,
+        omega_e: f64,
+        dv: f64,
+        u: &Uncertainty,
+        y_mag: f64,
+    ) -> f64 {
         let w = libm::fabs(omega_e);
         let (ad, aq) = (libm::fabs(id), libm::fabs(iq));
         let mag = ad + aq;
@@ -210,9 +224,10 @@ impl PositionThreshold {
         let slow = (w * self.tc).clamp(1e-3, 1.0);
         let inv = 1.0 / ((mag + self.band) * slow);
         let along = (v_r * mag + (4.0 / 3.0) * u.dead_time) * ad * inv * slow;
-        // min(v_band band inv, v_band) (the operands are finite: no NaN case to handle).
+        // min(v_band band inv', v_band) (the operands are finite: no NaN case to handle).
         let v_band = self.band_share * dv;
-        let in_band = v_band * self.band * inv;
+        let band_mag = if y_mag < mag { y_mag } else { mag };
+        let in_band = v_band * self.band / ((band_mag + self.band) * slow);
         let in_band = if in_band < v_band { in_band } else { v_band };
         let th = self.floor + along + in_band + w * (self.v_theta + self.l_q * aq);
         let decayed = self.held * self.decay;
@@ -307,8 +322,8 @@ mod tests {
             resistance: c.c_r * m.r,
             ..Uncertainty::default()
         };
-        let on_q = a.update(0.0, 300.0, 600.0, dv, &u);
-        let on_d = b.update(-300.0, 0.0, 600.0, dv, &u);
+        let on_q = a.update(0.0, 300.0, 600.0, dv, &u, f64::INFINITY);
+        let on_d = b.update(-300.0, 0.0, 600.0, dv, &u, f64::INFINITY);
         // The q current moves only the inductance term; a d current adds R and dead time.
         let floor =
             c.c0 * m.i_max * (m.r * libm::sqrt(50e-6 / 2.0 / c.position_tc) + m.ld / c.position_tc);

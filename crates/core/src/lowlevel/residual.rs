@@ -108,8 +108,9 @@ pub struct ResidualStep {
     /// begins: the dead-time vector of 1 V per phase and the current, both from the previous
     /// sample's measured current (rotor frame), not this one's: this sample's sensor noise is
     /// in the balance of the step (`L Δy / h`), and a regressor carrying it biases the fit
-    /// (`E[y n] L / h`, 1.3 mΩ of resistance on the AC6 with 0.75 A of noise); `None` without
-    /// a valid current in both samples or without the dead-time model.
+    /// (`E[y n] L / h`, 1.3 mΩ of resistance on the AC6 with 0.75 A of noise). `None` without
+    /// a valid current in both samples, without the dead-time model, or while a phase current
+    /// is inside the dead-time band ([`crate::motor::DeadTime::saturated`]).
     pub regressors: Option<(Dq, Dq)>,
 }
 
@@ -271,7 +272,9 @@ impl ResidualGenerator {
                 u_measured.q += dv * sm.q;
                 if let Some(yp) = self.last_y {
                     let (pa, pb) = dq_to_ab(yp, sc);
-                    regressors = Some((park(self.dead.error(pa, pb), sc_mid), yp));
+                    if self.dead.saturated(pa, pb) {
+                        regressors = Some((park(self.dead.error(pa, pb), sc_mid), yp));
+                    }
                 }
             } else {
                 u_measured = u;

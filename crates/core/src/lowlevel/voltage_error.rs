@@ -55,6 +55,16 @@
 //! first form left it out below 5 % of `v_dc` of back-EMF, and the fit then took a 3 % weak
 //! magnet's 0.27 V at 126 rad/s for 0.2 V less dead time, which a torque reversal doubled.
 //!
+//! The fit takes only samples whose three phase currents are outside the dead-time band (the
+//! error is then the six-step vector of full magnitude) and whose current exceeds
+//! `lowlevel.inverter.min_current` (10 % of `i_max`): inside the band the vector is steep
+//! (`Δv_dt / i_b`, 1.2 Ω on the AC6 inverter) and a current sensor's calibration offset moves
+//! it, and at a few band widths the phases are in the band much of the period. With samples
+//! down to twice the band, a cruise at 10-25 A once set the dead time 9 % low and a 3 % weak
+//! magnet at +4 %, which a torque reversal showed as a position fault; at 20-40 A of a lane
+//! change's start, a 3 % weak magnet was still learnt as dead time, and the reversal to braking
+//! raised r13, r14 to 50 A against 39.
+//!
 //! What it does not learn: a phase-sensor offset is a vector turning at `ω_e` in the rotor
 //! frame and averages out over the electrical periods of the memory; a gain fault's constant
 //! d-q part is a scaled current, which `Z` turns by about 90° at speed, mostly away from `s`
@@ -67,14 +77,6 @@ use crate::math::park::Dq;
 
 /// Samples per block of the least-squares fit (1 ms at 20 kHz).
 pub const BLOCK: u32 = 20;
-
-/// The fit takes samples whose current exceeds this many dead-time bands. Below, a phase is in
-/// the band much of the period, where the dead-time vector is steep (`Δv_dt / i_b`, 1.2 Ω on
-/// the AC6 inverter) and a current sensor's calibration offset moves it (0.4 A: 0.4 V). At
-/// twice the band, a cruise at 10-25 A once set the dead time 9 % low and a 3 % weak magnet at
-/// +4 %, which a torque reversal showed as a position fault; at four bands a phase is in the
-/// band a sixth of the period.
-pub const FIT_BANDS: f64 = 4.0;
 
 /// Number of estimated parameters: dead time, flux, resistance.
 const N: usize = 3;
@@ -102,8 +104,8 @@ pub struct VoltageErrorSettings {
     pub memory: f64,
     /// Hold after the last flag, s.
     pub hold_time: f64,
-    /// The dead-time current band, A (the fit takes samples above [`FIT_BANDS`] of it).
-    pub band: f64,
+    /// Smallest current magnitude of a sample the fit takes, A.
+    pub min_current: f64,
 }
 
 /// What the thresholds must cover of each voltage error: the floor of a learnt value plus the
@@ -159,7 +161,7 @@ pub struct VoltageErrorLearner {
     noise_k: f64,
     lambda: f64,
     learning: bool,
-    /// `(FIT_BANDS band)²`, A².
+    /// `min_current²`, A².
     i_min_sq: f64,
     /// Regressor columns at the start of the step in progress (if informative).
     start: Option<[[f64; 2]; N]>,
@@ -203,7 +205,7 @@ impl VoltageErrorLearner {
                 1.0
             },
             learning,
-            i_min_sq: (FIT_BANDS * s.band) * (FIT_BANDS * s.band),
+            i_min_sq: s.min_current * s.min_current,
             start: None,
             hold_steps: if hold.is_finite() {
                 hold.clamp(0.0, 1e9) as u32
@@ -279,7 +281,6 @@ impl VoltageErrorLearner {
             return;
         }
         let start = self.start.take();
-        // Nothing is fitted near the band ([`FIT_BANDS`]).
         if let Some((s, y)) = regressors {
             if y.d * y.d + y.q * y.q >= self.i_min_sq {
                 self.start = Some([[-s.d, -s.q], [0.0, omega_e], [y.d, y.q]]);
@@ -431,7 +432,7 @@ mod tests {
             resistance_floor: 0.05 * 8.3e-3,
             memory: 10.0,
             hold_time: 0.01,
-            band: 5.0,
+            min_current: 20.0,
         }
     }
 
@@ -522,12 +523,6 @@ mod tests {
         l.hold(true);
         feed(&mut l, 150, [-100.0, -1.0, 0.0], 0.1, motoring);
         assert_eq!((l.dead_time(), l.flux(), l.unlearnt()), before);
-        // Below FIT_BANDS bands nothing is learnt.
-        let mut m = VoltageErrorLearner::new(&settings(2.0, 8.64), 50e-6);
-        feed(&mut m, 2_000, [5.0, 0.0, 0.0], 0.1, |_| {
-            (Dq { d: 0.0, q: 19.0 }, Dq { d: 0.0, q: -1.0 }, 100.0)
-        });
-        assert_eq!((m.dead_time(), m.unlearnt()), (2.0, [1.0; 3]));
     }
 
     #[test]

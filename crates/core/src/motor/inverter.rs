@@ -38,6 +38,19 @@ impl DeadTime {
         self.dv > 0.0
     }
 
+    /// Whether every phase current of `ia`, `ib` (A; `ic = −ia − ib`) is outside the band, so
+    /// that the error is the six-step vector of full magnitude and none of it is on the steep
+    /// slope inside the band (`Δv / band`, 1.2 Ω on the AC6 inverter), where a current sensor's
+    /// calibration offset moves it.
+    #[inline]
+    pub fn saturated(&self, ia: f64, ib: f64) -> bool {
+        let lim = 1.0 / self.inv_band;
+        self.inv_band > 0.0
+            && libm::fabs(ia) > lim
+            && libm::fabs(ib) > lim
+            && libm::fabs(ia + ib) > lim
+    }
+
     /// The α-β voltage error (V) for phase currents `ia`, `ib` (A; `ic = −ia − ib`).
     #[inline]
     pub fn error(&self, ia: f64, ib: f64) -> AlphaBeta {
@@ -63,5 +76,7 @@ mod tests {
         let e = d.error(100.0, -50.0);
         assert!((e.alpha + 4.0 / 3.0 * 5.76).abs() < 1e-12 && e.beta.abs() < 1e-12);
         assert_eq!(DeadTime::new(0.0, 5.0).error(100.0, -50.0).alpha, 0.0);
+        assert!(d.saturated(100.0, -50.0));
+        assert!(!d.saturated(100.0, -96.0) && !d.saturated(4.0, -50.0));
     }
 }

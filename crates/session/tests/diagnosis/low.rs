@@ -421,3 +421,25 @@ fn table6_rows_in_the_vehicle() {
         .any(|e| name(e) == "motor.fl.current_a" && !e.tolerable);
     assert_eq!(intolerable, p.high[0], "{:?}", p.began);
 }
+
+/// Regression (broad campaign run 514): a speed-controlled cruise at 10 m/s, where a drive's
+/// current hovers around the dead-time band at 130 rad/s electrical. The free-running model
+/// there is off by 8-10 A once its dead time is learnt 3 % low (the fit cannot tell it from
+/// the weak magnet at this speed; 1 V is 33 A here), and the position threshold took the
+/// band's share of the period from that model current: it fell by half and raised
+/// `motor.fr.position` at 1.678 s. Now the smaller of the model's and the measured current
+/// counts. Fault-free: nothing is raised, and `r_θ` keeps a margin.
+#[test]
+fn a_cruise_at_ten_metres_per_second_raises_no_position_event() {
+    let text = "name = \"cruise-10\"\nduration = 2.0\nseed = 3874578467\n\
+        [vehicle]\ncg_height = 0.5796214194740269\nmass = 1818.1663085954185\n\
+        rolling_resistance = 0.006023923442874493\nyaw_inertia = 4118.406400426686\n\
+        [road]\nmu = 0.96\n[initial]\nvx = 10.32026789483433\n\
+        [driver]\nspeed = [[0.0, 10.32026789483433], [10.0, 8.93299896078396]]\n";
+    let p = probe(text);
+    show("cruise-10", &p);
+    assert!(p.began.is_empty(), "{:?}", p.began);
+    for m in &p.free {
+        assert!(m.ratio[2] < 0.95, "{m:?}");
+    }
+}
