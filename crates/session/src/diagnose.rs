@@ -229,6 +229,19 @@ fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scen
     }
 }
 
+/// Prior uncertainty of a recorded car's slip offsets (`radius.prior`) unless its meta.toml
+/// sets it: a data-sheet rolling radius is good to 0.1-0.5 %, and a tire may push at zero slip
+/// (`wheeldiag_core::residual::radius`); our own `--record` writes 0 (the plant's own radius).
+pub const RECORDING_RADIUS_PRIOR: f64 = 1e-3;
+
+/// The diagnoser settings a recording starts from, before its `[diagnosis]` table: the
+/// defaults, with the wheel radii taken as uncalibrated ([`RECORDING_RADIUS_PRIOR`]).
+pub fn recording_config() -> DiagnoserConfig {
+    let mut config = DiagnoserConfig::default();
+    config.high.residual.radius.prior = RECORDING_RADIUS_PRIOR;
+    config
+}
+
 /// Replays and diagnoses, the plots by `figures` (if `cfg.plots`); the output folder appears
 /// only if everything succeeded.
 pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<DiagnoseReport> {
@@ -242,7 +255,7 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
     let vehicle: VehicleParams = resolve(&meta.vehicle, PresetKind::Vehicle).map_err(invalid)?;
     let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor).map_err(invalid)?;
     let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
-    let mut config = DiagnoserConfig::default();
+    let mut config = recording_config();
     configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| ErrorKind::Settings {
         origin: origin(),
         error,

@@ -191,14 +191,14 @@ pub fn write_meta(
     rates.insert("vehicle".into(), s.rates.vehicle.into());
     rates.insert("gps".into(), s.rates.gps.into());
     doc.insert("rates".into(), toml::Value::Table(rates));
-    if !s.diagnosis.is_empty() {
-        let d: toml::Table = s
-            .diagnosis
-            .iter()
-            .map(|o| (o.key.clone(), o.value.clone()))
-            .collect();
-        doc.insert("diagnosis".into(), toml::Value::Table(d));
+    // The diagnoser of the live run knows the plant's own wheel radii (calibrated); a replay
+    // would otherwise take them as uncalibrated (`diagnose::RECORDING_RADIUS_PRIOR`).
+    let mut d: toml::Table = toml::Table::new();
+    d.insert("radius.prior".into(), 0.0.into());
+    for o in &s.diagnosis {
+        d.insert(o.key.clone(), o.value.clone());
     }
+    doc.insert("diagnosis".into(), toml::Value::Table(d));
     let text = format!(
         "# Recording of scenario {:?} by wheeldiag {} (spec/channels.md)\n{}",
         s.name,

@@ -16,6 +16,7 @@
 //! | `yaw.offset_tc`, `yaw.offset_max` | gyro offset compensation of the slips (`residual::yaw_offset`) | s, rad/s | 1.0, 0.01 | the 0.002 rad/s offset (1σ) gives ±7 rad/s² on r9-r12 at 20 km/h; 0.01 = 5σ, the paper's 0.05 rad/s fault is never learnt |
 //! | `yaw.straight`, `yaw.straight_steer`, `yaw.straight_holdoff` | learning only straight ahead: `|ψ̇_est|`, `|δ|`, time since the last steering | rad/s, rad, s | 0.02, 0.001, 1.0 | steering transients (1.5 Hz roll, yaw) must not be learnt as offsets; lane changes showed it |
 //! | `radius.offset_tc`, `radius.offset_max`, `radius.hold_time` | rolling-radius calibration of the slips, per wheel (`residual::radius`), and its hold after any residual over threshold | s, -, s | 5.0, 0.02, 1.0 | a ±0.2 % radius error alone alarmed 39 of 40 fault-free campaign runs (before this calibration); learnt slowly from the nominal (a fault at the start must not be learnt), so it serves long drives, not the first seconds; 2 % covers pressure, wear and load |
+//! | `radius.prior`, `radius.calibration_time` | calibration phase of an uncalibrated car (`residual::radius`): prior slip-offset uncertainty, which the wheel residuals' thresholds carry (as `S_i σ₀ exp(−n_i/n_cal)`) until the running mean of the phase has learnt it, and the phase's informative time | -, s | 0, 1.0 | 0 trusts `model.r_eff` as calibrated (the seed paper; a simulation's diagnoser has the plant's own radius); a replayed recording gets 1e-3 unless its `meta.toml` sets it (`wheeldiag_session::diagnose`): a data-sheet rolling radius is good to 0.1-0.5 % and a foreign tire may push at zero slip (CommonRoad: 4.8e-4 of slip, 8 rad/s² on r1, r2), which alarmed every clean foreign recording at its first evaluable instant |
 //! | `ax.offset_tc`, `ax.offset_max` | accelerometer offset compensation of `k_x` and the loads (r6's straight-ahead mean) | s, m/s² | 1.0, 0.2 | the 0.05 m/s² offset (1σ) is 20 % of `a_x` at throttle 0.2 and moved r1-r4 by ~6 rad/s² through `k_x`; 0.2 = 4σ, the paper's +g fault is never learnt |
 //! | `kx.tc` | memory of the online `k_x` (eq. 13, instrumental variable `sign φ`) | s | 0.3 | long enough to average the slip noise (k_x within 2 % of the plant's), short enough to forget a wheel-speed fault within ~0.5 s |
 //! | `kx.calibration_tc` | memory of the calibrated `k_x` of r9-r12 (`residual::kx_calibration`): running mean of the online `k_x`, then exponential; held while a residual is over threshold | s | 3.0 | 0 gives eq. (25)'s nominal `k_x`; with it, a 7 % payload and 17 % more rolling resistance put r9-r12 at their thresholds on a 110 km/h cruise; a fault is seen within the debounce, far faster |
@@ -148,6 +149,8 @@ impl Default for HighLevelConfig {
                     tc: 5.0,
                     max: 0.02,
                     hold_time: 1.0,
+                    prior: 0.0,
+                    calibration_time: 1.0,
                 },
                 mass: crate::residual::mass::MassSettings {
                     tc: 20.0,
@@ -217,6 +220,8 @@ impl HighLevelConfig {
             "radius.offset_tc" => r.radius.tc = non_negative(name, value)?,
             "radius.offset_max" => r.radius.max = non_negative(name, value)?,
             "radius.hold_time" => r.radius.hold_time = non_negative(name, value)?,
+            "radius.prior" => r.radius.prior = non_negative(name, value)?,
+            "radius.calibration_time" => r.radius.calibration_time = non_negative(name, value)?,
             "mass.tc" => r.mass.tc = non_negative(name, value)?,
             "mass.min_excitation" => r.mass.min_excitation = non_negative(name, value)?,
             "mass.prior" => r.mass.prior = positive(name, value)?,

@@ -286,6 +286,11 @@ impl HighLevelDiagnoser {
                 *th = c.threshold_with(self.excitation.get(e), lateral, yaw, inv_speed);
             }
         }
+        // An uncalibrated wheel's slip offset (`residual::radius`), in both modes.
+        for (i, m) in v.calibration_margin.iter().enumerate() {
+            out.thresholds[i] += m;
+            out.thresholds[8 + i] += m;
+        }
         let mut over = 0u16;
         for (j, (th, r)) in out.thresholds.iter().zip(&v.r).enumerate() {
             if libm::fabs(*r) > *th {

@@ -218,6 +218,7 @@ impl LowLevelConfig {
             memory: self.dead_time_memory,
             hold_time: self.dead_time_hold,
             min_current: self.learn_min_current * m.i_max,
+            noise0: (0.01 * m.v_dc) * (0.01 * m.v_dc),
         }
     }
 

@@ -637,3 +637,30 @@ fn an_undeclared_dead_time_is_learnt_and_raises_nothing_nor_masks_a_fault() {
         );
     }
 }
+
+/// A declared ideal inverter (the dead-time prior 0 V) on an ideal plant: nothing over the
+/// drive cycle. (The regression on the gym-electric-motor recording where the fit's first block
+/// once raised a position event is `crates/session/tests/foreign.rs`.)
+#[test]
+fn a_declared_ideal_inverter_raises_nothing_over_the_drive_cycle() {
+    let spec = sim::Spec { dead_v: 0.0, ..LAB };
+    let s = run(
+        spec,
+        drive_cycle(spec),
+        Fault::None,
+        (0.0, 0.0),
+        0.6,
+        |_| false,
+    );
+    std::println!(
+        "ideal lab inverter: max level {:?} A, ratio {:?}",
+        s.max_level_free,
+        s.max_ratio_free
+    );
+    assert!(s.events.is_empty(), "{:?}", s.events);
+    assert!(
+        s.max_ratio_free.iter().all(|r| *r < 0.7),
+        "{:?}",
+        s.max_ratio_free
+    );
+}

@@ -35,8 +35,10 @@
 //! varying misfit) and the innovation beyond the estimate's own spread, `(|ē|² − tr(Ā P Āᵀ))/2`
 //! (a misfit of the model: a block the model cannot explain must not pull the estimates; a
 //! misfit at 15 A of a cruise once set the resistance 29 % low, which showed at 300 A), rising
-//! at once and decaying over 50 ms from the dead-time prior's variance (the first blocks of a
-//! run, a speed controller's start-up among them, once set a 3 % weak magnet at +4 % for good);
+//! at once and decaying over 50 ms from `(0.01 v_dc)²` (the first blocks of a run, a speed
+//! controller's start-up among them, once set a 3 % weak magnet at +4 % for good; a start from
+//! the dead-time prior's variance, 0 for a declared ideal inverter, set the lab motor's
+//! resistance 31 % high in its first millisecond of current);
 //! and forgetting `λ` of time constant
 //! `lowlevel.inverter.memory` (slow changes, a warming magnet, are followed). The estimates are
 //! clamped to `0 ≤ Δv̂ ≤ Δv_max`, `|Δφ̂| ≤ c_φ φ_m`, `|ΔR̂| ≤ 2 c_R R`.
@@ -106,6 +108,9 @@ pub struct VoltageErrorSettings {
     pub hold_time: f64,
     /// Smallest current magnitude of a sample the fit takes, A.
     pub min_current: f64,
+    /// Noise variance a block's balance starts with, V² (the data show a smaller one within
+    /// 50 ms).
+    pub noise0: f64,
 }
 
 /// What the thresholds must cover of each voltage error: the floor of a learnt value plus the
@@ -155,8 +160,8 @@ pub struct VoltageErrorLearner {
     n: u32,
     /// Mean `e` of the last block (for the noise estimate).
     last_e: Option<Dq>,
-    /// `σ_b²` estimate, V²; it starts at the dead-time prior's variance, so that the first
-    /// blocks (a start-up transient, a few noisy samples) cannot outweigh the later ones.
+    /// `σ_b²` estimate, V²; it starts at `noise0`, so that the first blocks (a start-up
+    /// transient, a few noisy samples) cannot outweigh the later ones.
     noise: f64,
     noise_k: f64,
     lambda: f64,
@@ -197,7 +202,7 @@ impl VoltageErrorLearner {
             sum_z: [0.0; 2],
             n: 0,
             last_e: None,
-            noise: var[0],
+            noise: s.noise0.max(1e-12),
             noise_k: 1.0 - libm::exp(-f64::from(BLOCK) * h / 0.05),
             lambda: if learning {
                 libm::exp(-f64::from(BLOCK) * h / s.memory)
@@ -433,6 +438,7 @@ mod tests {
             memory: 10.0,
             hold_time: 0.01,
             min_current: 20.0,
+            noise0: 8.3,
         }
     }
 

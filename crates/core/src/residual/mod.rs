@@ -194,6 +194,9 @@ pub struct ResidualValues {
     pub yaw_offset: f64,
     /// `1 / max(v_x, v_slip)` with the slip gate speed, 1/(m/s) (threshold speed term).
     pub inv_speed: f64,
+    /// What the thresholds of r_i and r_{8+i} must add for wheel i's uncalibrated slip offset
+    /// ([`radius`]: `S_i σ₀ ρ_i`), rad/s².
+    pub calibration_margin: [f64; 4],
 }
 
 /// Factors of the models that depend on the parameters only, computed once (SI units).
@@ -416,6 +419,13 @@ impl ResidualGenerator {
             fz.map(|z| p.eps_x * (1.0 + p.eps_x_load * (z * d.inv_fz0 - 1.0)).clamp(0.2, 2.0));
         let th = tanh4([0, 1, 2, 3].map(|i| eps[i] * kappa[i]));
         let [t0, t1, t2, t3] = th;
+        // The wheel residuals' sensitivity to a slip offset, `r_eff k_x F_z ε tanh' / I_ω`,
+        // times the offset still uncalibrated.
+        let margin = self.radius.margins();
+        let calibration_margin = [0, 1, 2, 3].map(|i| {
+            let slope = eps[i] * (1.0 - th[i] * th[i]);
+            p.r_eff * self.kx_cal.value() * fz[i] * slope * d.inv_i_w * margin[i]
+        });
         let [z0, z1, z2, z3] = fz;
 
         // Online k_x (eqs. 11-13), eq. (11) with the aerodynamic drag added.
@@ -558,5 +568,6 @@ impl ResidualGenerator {
         out.yaw_offset = offset;
         out.speed_ok = speed_ok;
         out.inv_speed = 1.0 / if x.vx > slip_gate { x.vx } else { slip_gate };
+        out.calibration_margin = calibration_margin;
     }
 }

@@ -27,6 +27,22 @@
 //! one that grows slower than `radius.offset_tc` while staying below the threshold, is learnt
 //! as a radius (up to `radius.offset_max`); a production unit keeps the calibration of the
 //! last drive, which this diagnoser's `model.r_eff` plays the role of.
+//!
+//! **Calibration phase.** A car whose radii (or whose tires' force at zero slip) are not known
+//! to better than the slip resolution the residuals need cannot be judged on its wheel
+//! residuals until it has been calibrated: the thresholds of r_i and r_{8+i} then carry the
+//! uncalibrated slip offset, `S_i σ₀ ρ_i` ([`RollingRadius::margins`]), with `σ₀` the prior
+//! uncertainty of the slip offset (`radius.prior`), `S_i = r_eff k_x F_z,i ε_x,i tanh'(ε_x κ_i) /
+//! I_ω` the wheel residual's sensitivity to it (17,500 rad/s² per unit of slip on the E-class
+//! sedan at its static load) and `ρ_i = exp(−n_i / n_cal)` the unlearnt part after `n_i`
+//! informative samples, `n_cal` those of `radius.calibration_time`. In that phase the estimate
+//! is the running mean of its samples (equal weights, so it is calibrated within seconds) and
+//! is not held by the wheel's residuals: what is present while the car is calibrated is its
+//! calibration. A foreign plant's tire with a force at zero slip (CommonRoad's Magic Formula:
+//! `S_vx = p_vx1 F_z`, −45 N at 3.8 kN, a slip offset of 4.8e-4 on the front wheels, 8 rad/s²
+//! on r1, r2) raised an event at the first evaluable instant of every recording and held the
+//! calibration that would have learnt it. `radius.prior = 0` gives the former behaviour (the
+//! nominal trusted from the start, learnt slowly).
 
 use super::yaw_offset::{YawOffset, YawOffsetSettings};
 
@@ -40,6 +56,11 @@ pub struct RadiusSettings {
     /// Time the estimate stays held after a residual was over threshold, s: the filtered
     /// slips keep a fault's trace for a few filter time constants after it ends.
     pub hold_time: f64,
+    /// Prior standard deviation of the slip offset of an uncalibrated car, `|Δr| / r_eff`
+    /// (-); 0: no calibration phase.
+    pub prior: f64,
+    /// Informative time of the calibration phase, s.
+    pub calibration_time: f64,
 }
 
 /// Largest `|u| = |F / (k_x F_z)|` at which the offset is learnt: near free rolling (cruise up
@@ -55,7 +76,22 @@ const FREE_ROLLING_U: f64 = 0.03;
 pub struct RollingRadius {
     wheels: [YawOffset; 4],
     hold: [super::hold::Hold; 4],
+    /// Calibration-phase estimates (running means) and their sample counts.
+    start: [Calibration; 4],
+    prior: f64,
+    /// `1 / n_cal`.
+    inv_n_cal: f64,
 }
+
+/// The running mean of the calibration phase of one wheel and the informative samples so far.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+struct Calibration {
+    n: f64,
+    mean: f64,
+}
+
+/// The margin decays as `exp(−MARGIN_DECAY n / n_cal)`: to 5 % by the end of the phase.
+const MARGIN_DECAY: f64 = 3.0;
 
 impl RollingRadius {
     /// An estimator at step `dt` (s).
@@ -70,18 +106,55 @@ impl RollingRadius {
             dt,
         )
         .without_running_mean();
+        let n_cal = libm::ceil(s.calibration_time / dt);
+        let calibrating = s.prior > 0.0 && s.tc > 0.0 && n_cal.is_finite() && n_cal >= 1.0;
         RollingRadius {
             wheels: [e; 4],
             hold: [super::hold::Hold::new(hold_samples); 4],
+            start: [Calibration::default(); 4],
+            prior: if calibrating { s.prior } else { 0.0 },
+            inv_n_cal: if calibrating { 1.0 / n_cal } else { 0.0 },
         }
     }
 
-    /// Holds wheel i's estimate from now for the hold time where bit i of `wheels` is set.
+    /// Whether wheel i is still in its calibration phase.
+    #[inline]
+    fn calibrating(&self, i: usize) -> bool {
+        self.prior > 0.0
+            && self
+                .start
+                .get(i)
+                .is_some_and(|c| c.n * self.inv_n_cal < 1.0)
+    }
+
+    /// The unlearnt part `ρ_i = exp(−3 n_i / n_cal)` of the prior slip-offset uncertainty
+    /// (module doc), 5 % at the end of the calibration phase and falling with every learnt
+    /// sample after it; 0 for every wheel without a calibration phase.
+    pub fn unlearnt(&self) -> [f64; 4] {
+        let mut out = [0.0; 4];
+        if self.prior > 0.0 {
+            for (o, c) in out.iter_mut().zip(&self.start) {
+                *o = libm::exp(-MARGIN_DECAY * c.n * self.inv_n_cal);
+            }
+        }
+        out
+    }
+
+    /// The slip offset each wheel residual's threshold must still cover, `σ₀ ρ_i` (-).
+    #[inline]
+    pub fn margins(&self) -> [f64; 4] {
+        self.unlearnt().map(|r| self.prior * r)
+    }
+
+    /// Holds wheel i's estimate from now for the hold time where bit i of `wheels` is set and
+    /// wheel i is calibrated (a wheel in its calibration phase is not held).
     #[inline]
     pub fn hold(&mut self, wheels: u8) {
-        for (i, h) in self.hold.iter_mut().enumerate() {
-            if wheels & (1 << i) != 0 {
-                h.start();
+        for i in 0..4 {
+            if wheels & (1 << i) != 0 && !self.calibrating(i) {
+                if let Some(h) = self.hold.get_mut(i) {
+                    h.start();
+                }
             }
         }
     }
@@ -96,15 +169,40 @@ impl RollingRadius {
     /// One update: `kappa` the uncorrected slips of eq. (6), `u` the force ratios
     /// `F_i / (k_x F_z,i)` of the wheels' own dynamics, `1 / ε_x` of eq. (4), `ok` bit i: wheel
     /// i passes the straight, speed and channel gates.
+    ///
+    /// Both phases learn near free rolling only: at a steady operating point a common slip
+    /// offset and the tire's slope are one unknown (the wheels' torque balances carry the force
+    /// the body's does), and with the online `k_x` in the calibration phase an accelerating
+    /// test drive learnt `k_x` 1 % wrong and the offsets with it.
     #[inline]
     pub fn update(&mut self, kappa: &[f64; 4], u: &[f64; 4], inv_eps_x: f64, ok: u8) {
-        let wheels = self.wheels.iter_mut().zip(&mut self.hold).zip(kappa).zip(u);
-        for (i, (((e, h), k), u)) in wheels.enumerate() {
+        let inv_n_cal = self.inv_n_cal;
+        let prior = self.prior;
+        let wheels = self
+            .wheels
+            .iter_mut()
+            .zip(&mut self.hold)
+            .zip(&mut self.start)
+            .zip(kappa.iter().zip(u));
+        for (i, (((e, h), c), (k, u))) in wheels.enumerate() {
             let held = h.tick();
-            let learn = ok & (1 << i) != 0 && !held && libm::fabs(*u) <= FREE_ROLLING_U;
-            if learn {
-                let expected = (u + u * u * u * (1.0 / 3.0)) * inv_eps_x;
+            let gated = ok & (1 << i) != 0 && libm::fabs(*u) <= FREE_ROLLING_U;
+            let expected = (u + u * u * u * (1.0 / 3.0)) * inv_eps_x;
+            if prior > 0.0 && c.n * inv_n_cal < 1.0 {
+                // The calibration phase: a running mean, not held by the residuals.
+                if gated {
+                    let x = k - expected;
+                    if libm::fabs(x) < e.max() {
+                        c.n += 1.0;
+                        c.mean += (x - c.mean) / c.n;
+                        e.set(c.mean);
+                    }
+                }
+            } else if gated && !held {
                 e.update(*k, expected, true);
+                if c.n < 1e9 {
+                    c.n += 1.0;
+                }
             }
         }
     }
@@ -118,6 +216,8 @@ mod tests {
         tc: 0.5,
         max: 0.02,
         hold_time: 0.1,
+        prior: 0.0,
+        calibration_time: 1.0,
     };
 
     #[test]
@@ -157,5 +257,45 @@ mod tests {
             r.update(&faulty, &u, 1.0 / eps, 0);
         }
         assert!((r.offsets()[2] - before[2]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_uncalibrated_car_is_calibrated_by_a_running_mean_and_its_margin_decays() {
+        let s = RadiusSettings {
+            prior: 1e-3,
+            calibration_time: 0.5,
+            ..S
+        };
+        let mut r = RollingRadius::new(&s, 1e-3);
+        assert_eq!(r.margins(), [1e-3; 4]);
+        let eps = 23.45;
+        let u = [0.0; 4];
+        // A front-wheel slip offset of 4.8e-4 (a tire's force at zero slip), present from the
+        // start and above what the thresholds cover: learnt in the calibration phase, which
+        // the residuals' hold does not stop.
+        let kappa = [4.8e-4, 4.8e-4, -1.6e-4, -1.6e-4];
+        for _ in 0..100 {
+            r.hold(0b1111);
+            r.update(&kappa, &u, 1.0 / eps, 0b1111);
+        }
+        for (got, want) in r.offsets().iter().zip(kappa) {
+            assert!((got - want).abs() < 1e-12, "{got} {want}");
+        }
+        let m = r.margins();
+        assert!((m[0] - 1e-3 * (-0.6f64).exp()).abs() < 1e-12, "{m:?}");
+        // After the phase: the margin is small and the hold applies again.
+        for _ in 0..2000 {
+            r.update(&kappa, &u, 1.0 / eps, 0b1111);
+        }
+        assert!(r.margins()[0] < 1e-3 * (-3.0f64).exp());
+        let before = r.offsets();
+        r.hold(0b0001);
+        let faulty = [kappa[0] + 0.005, kappa[1], kappa[2], kappa[3]];
+        for _ in 0..50 {
+            r.update(&faulty, &u, 1.0 / eps, 0b1111);
+        }
+        assert_eq!(r.offsets()[0], before[0]);
+        // Without a prior there is no calibration phase and no margin.
+        assert_eq!(RollingRadius::new(&S, 1e-3).margins(), [0.0; 4]);
     }
 }

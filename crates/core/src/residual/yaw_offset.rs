@@ -99,6 +99,17 @@ impl YawOffset {
     pub fn value(&self) -> f64 {
         self.offset
     }
+
+    /// The plausibility bound `Δψ̇_max`.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+
+    /// Sets the estimate (clamped to `±Δψ̇_max`): a caller that forms it otherwise, e.g. a
+    /// calibration's running mean, hands it over.
+    pub fn set(&mut self, offset: f64) {
+        self.offset = offset.clamp(-self.max, self.max);
+    }
 }
 
 #[cfg(test)]
