@@ -194,9 +194,9 @@ fn switch(key: &str, value: f64) -> Result<bool, ConfigError> {
 }
 
 impl LowLevelConfig {
-    /// The voltage-error learning of motor `m` ([`super::voltage_error`]): the dead-time
-    /// voltage has the prior mean `m.dead_time_voltage` with the standard deviation `c_dt`
-    /// times a declared value, or `learn_max v_dc` for an undeclared one (then also its upper
+    /// The voltage-error learning of motor `m` ([`super::voltage_error`]): a declared dead-time
+    /// voltage `m.dead_time_voltage` is kept (its uncertainty `c_dt` of it), an undeclared one
+    /// is learnt from 0 with the prior standard deviation `learn_max v_dc` (also its upper
     /// bound); the flux error has the prior mean 0 and standard deviation `c_phi φ_m`, the
     /// resistance error the prior mean 0 and standard deviation `c_r R`.
     pub fn voltage_error(&self, m: &MotorModel) -> VoltageErrorSettings {
@@ -205,12 +205,17 @@ impl LowLevelConfig {
         VoltageErrorSettings {
             declared,
             max,
-            dead_time_sigma: if m.dead_time_declared {
-                self.c_dt * declared
+            // A declared dead time is taken as known to `c_dt` and not refined: at a steady
+            // operating point it and the flux are one unknown, and the prior split a 3 % weak
+            // magnet into a dead time 5 % low, which the low currents of the next cruise
+            // showed as 10-20 A of r13, r14 (broad campaign: 19 low-level false alarms in
+            // 2.1 fault-free hours against 0 with the declared value kept).
+            dead_time_sigma: if m.dead_time_declared { 0.0 } else { max },
+            dead_time_floor: if m.dead_time_declared {
+                self.c_dt
             } else {
-                max
+                self.c_dt_learned.min(self.c_dt)
             },
-            dead_time_floor: self.c_dt_learned.min(self.c_dt),
             flux_sigma: self.c_phi * m.phi_m,
             flux_floor: self.c_phi_learned.min(self.c_phi) * m.phi_m,
             resistance_sigma: self.c_r * m.r,
