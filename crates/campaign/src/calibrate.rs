@@ -22,6 +22,8 @@ use std::fmt::Write;
 use std::ops::ControlFlow;
 use wheeldiag_core::integrated::{Diagnoser, DiagnoserConfig};
 use wheeldiag_core::residual::COUNT;
+use crate::fit::{Fit, Samples, fit_quantile};
+use wheeldiag_core::threshold::ThresholdConstants;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
 use wheeldiag_session::simulate::SimulateConfig;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
@@ -40,6 +42,9 @@ pub struct CalibrateOptions {
     pub fail_times: Vec<f64>,
     /// Worker threads (`None`: all cores).
     pub jobs: Option<usize>,
+    /// Fit the high-level thresholds' shapes first, to this quantile of the fault-free
+    /// sustained residuals ([`crate::fit`]); `None`: scale the given shapes only.
+    pub fit: Option<f64>,
 }
 
 /// Sliding-window maximum of the running minimum over `n` samples (monotonic deque).
@@ -132,20 +137,41 @@ struct RunPeaks {
     low: f64,
 }
 
-fn probe_run(c: &Campaign, index: u64, fail_times: &[f64]) -> Result<RunPeaks> {
+/// Run `index` of the campaign without its fault, and the diagnoser's settings for it:
+/// `thresholds`' high-level thresholds, if given, over the run's own settings.
+fn fault_free_run(
+    c: &Campaign,
+    index: u64,
+    thresholds: Option<&DiagnoserConfig>,
+) -> Result<(String, SimulateConfig, DiagnoserConfig)> {
     let p = plan(&c.spec, index, true);
     let text = p.scenario_toml(&c.spec, Some(&c.nominal));
     let cfg = SimulateConfig::from_text(&text, &p.name)?;
+    let mut diagnosis = cfg.diagnosis;
+    if let Some(t) = thresholds {
+        diagnosis.high.thresholds = t.high.thresholds;
+    }
+    Ok((p.name, cfg, diagnosis))
+}
+
+fn probe_run(
+    c: &Campaign,
+    index: u64,
+    fail_times: &[f64],
+    thresholds: Option<&DiagnoserConfig>,
+) -> Result<RunPeaks> {
+    let (name, cfg, diagnosis) = fault_free_run(c, index, thresholds)?;
+    let p = RunName { name };
     let s = &cfg.scenario;
     let vdt = 1.0 / s.rates.vehicle;
     let mdt = 1.0 / s.rates.motor_control;
-    let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, cfg.diagnosis, vdt, mdt)
+    let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, diagnosis, vdt, mdt)
         .map_err(|error| Error::Diagnoser {
             run: p.name.clone(),
             error,
         })?;
     let n_of = |t: f64, dt: f64| ((t / dt).round() as usize).max(1);
-    let low_n = 4 * n_of(cfg.diagnosis.low.debounce.fail_time, mdt);
+    let low_n = 4 * n_of(diagnosis.low.debounce.fail_time, mdt);
     let mut probe = Probe {
         diag,
         high: fail_times
@@ -166,6 +192,155 @@ fn probe_run(c: &Campaign, index: u64, fail_times: &[f64]) -> Result<RunPeaks> {
     })
 }
 
+struct RunName {
+    name: String,
+}
+
+/// Sliding minimum of the last `n` values (monotonic deque): the sustained value an event
+/// needs.
+#[derive(Clone, Debug)]
+struct SlidingMin {
+    n: usize,
+    i: usize,
+    window: VecDeque<(usize, f64)>,
+}
+
+impl SlidingMin {
+    fn new(n: usize) -> Self {
+        SlidingMin {
+            n: n.max(1),
+            i: 0,
+            window: VecDeque::new(),
+        }
+    }
+
+    /// Feeds one value; the minimum of the last `n` once that many have come.
+    fn push(&mut self, x: f64) -> Option<f64> {
+        while self.window.back().is_some_and(|b| b.1 >= x) {
+            self.window.pop_back();
+        }
+        self.window.push_back((self.i, x));
+        while self.window.front().is_some_and(|f| f.0 + self.n <= self.i) {
+            self.window.pop_front();
+        }
+        self.i += 1;
+        if self.i >= self.n {
+            self.window.front().map(|f| f.1)
+        } else {
+            None
+        }
+    }
+}
+
+/// Number of threshold terms ([`ThresholdConstants::terms`]).
+const TERMS: usize = 10;
+
+/// Keep one sample in this many (20 ms at 1 kHz) for the fit.
+const FIT_DECIMATION: usize = 20;
+
+/// Collects the fit's data of one run: per residual, its threshold's drivers and its sustained
+/// magnitude over the debounce time (while it is evaluable throughout).
+struct Collect {
+    diag: Diagnoser,
+    window: [SlidingMin; COUNT],
+    step: usize,
+    samples: Vec<Samples<TERMS>>,
+}
+
+impl Observer for Collect {
+    fn vehicle(&mut self, s: &VehicleSample, _: &VehicleTrace) -> ControlFlow<()> {
+        self.diag.step_vehicle(s);
+        self.step += 1;
+        if let Some(h) = self.diag.high_level() {
+            let o = h.output();
+            for (j, w) in self.window.iter_mut().enumerate() {
+                let ok = o.values.evaluable & (1 << j) != 0 && o.values.r[j].is_finite();
+                // A not evaluable sample breaks the window (infinite `|r|` never is the min
+                // of an evaluable stretch, but a NaN-free sentinel is needed): use −1.
+                let sustained = w.push(if ok { o.values.r[j].abs() } else { -1.0 });
+                if self.step % FIT_DECIMATION == 0 {
+                    if let (Some(y), Some(set)) = (sustained, self.samples.get_mut(j)) {
+                        if y >= 0.0 {
+                            let t = ThresholdConstants::terms(&h.drivers(j));
+                            set.x.push(t.map(|v| v as f32));
+                            set.y.push(y as f32);
+                        }
+                    }
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    fn motor(&mut self, m: MotorId, s: &MotorSample, _: &MotorTrace) -> ControlFlow<()> {
+        self.diag.step_motor(m, s);
+        ControlFlow::Continue(())
+    }
+}
+
+fn collect_run(c: &Campaign, index: u64, fail_time: f64) -> Result<Vec<Samples<TERMS>>> {
+    let (name, cfg, diagnosis) = fault_free_run(c, index, None)?;
+    let s = &cfg.scenario;
+    let vdt = 1.0 / s.rates.vehicle;
+    let mdt = 1.0 / s.rates.motor_control;
+    let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, diagnosis, vdt, mdt)
+        .map_err(|error| Error::Diagnoser { run: name, error })?;
+    let n = ((fail_time / vdt).round() as usize).max(1);
+    let mut probe = Collect {
+        diag,
+        window: std::array::from_fn(|_| SlidingMin::new(n)),
+        step: 0,
+        samples: (0..COUNT).map(|_| Samples::default()).collect(),
+    };
+    wheeldiag_sim::run::run(&cfg.scenario, &cfg.setup, &mut probe)?;
+    Ok(probe.samples)
+}
+
+/// The fitted shape of each high-level residual's threshold.
+pub type Shapes = [Fit<TERMS>; COUNT];
+
+/// Fits every high-level threshold's shape to the `q` quantile of the campaign's fault-free
+/// sustained residuals (over `fail_time`), from `base`'s coefficients.
+pub fn fit_shapes(
+    c: &Campaign,
+    base: &DiagnoserConfig,
+    q: f64,
+    fail_time: f64,
+) -> Result<Shapes> {
+    let runs: Vec<Vec<Samples<TERMS>>> = (0..c.spec.runs)
+        .into_par_iter()
+        .map(|i| collect_run(c, i, fail_time))
+        .collect::<Result<_>>()?;
+    let mut all: Vec<Samples<TERMS>> = (0..COUNT).map(|_| Samples::default()).collect();
+    for run in runs {
+        for (a, s) in all.iter_mut().zip(run) {
+            a.extend(s);
+        }
+    }
+    let fits: Vec<Fit<TERMS>> = all
+        .par_iter()
+        .zip(base.high.thresholds.par_iter())
+        .map(|(s, t)| {
+            fit_quantile(s, q, [true; TERMS], t.coefficients()).unwrap_or(Fit {
+                c: t.coefficients(),
+                above: 0.0,
+                loss: 0.0,
+                samples: 0,
+            })
+        })
+        .collect();
+    let mut out = [Fit {
+        c: [0.0; TERMS],
+        above: 0.0,
+        loss: 0.0,
+        samples: 0,
+    }; COUNT];
+    for (o, f) in out.iter_mut().zip(fits) {
+        *o = f;
+    }
+    Ok(out)
+}
+
 /// The result of a calibration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Calibration {
@@ -183,6 +358,8 @@ pub struct Calibration {
     pub low_scale: f64,
     /// The calibrated settings.
     pub config: DiagnoserConfig,
+    /// The fitted shapes and their quantile, with `--fit`.
+    pub shapes: Option<(f64, Shapes)>,
 }
 
 fn kth_largest(mut v: Vec<f64>, k: usize) -> f64 {
@@ -203,10 +380,26 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
         pool = pool.num_threads(j.max(1));
     }
     let pool = pool.build().map_err(Error::ThreadPool)?;
+    let mut base = SimulateConfig::from_text(&c.scenario(0), "calibrate")?.diagnosis;
+    let shapes = match o.fit {
+        None => None,
+        Some(q) => {
+            if !(q > 0.0 && q < 1.0) {
+                return Err(Error::BadQuantile(q));
+            }
+            let fail_time = base.high.debounce.fail_time;
+            let fits = pool.install(|| fit_shapes(c, &base, q, fail_time))?;
+            for (t, f) in base.high.thresholds.iter_mut().zip(&fits) {
+                t.set_coefficients(f.c);
+            }
+            Some((q, fits))
+        }
+    };
+    let shaped = shapes.is_some().then_some(&base);
     let peaks: Vec<RunPeaks> = pool.install(|| {
         (0..c.spec.runs)
             .into_par_iter()
-            .map(|i| probe_run(c, i, &o.fail_times))
+            .map(|i| probe_run(c, i, &o.fail_times, shaped))
             .collect::<Result<_>>()
     })?;
     let hours: f64 = peaks.iter().map(|p| p.hours).sum();
@@ -242,7 +435,6 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
     let scale = scales.get(chosen).copied().unwrap_or([1.0; COUNT]);
     let low_scale =
         (o.margin * kth_largest(peaks.iter().map(|p| p.low).collect(), allowed)).max(1e-3);
-    let base = SimulateConfig::from_text(&c.scenario(0), "calibrate")?.diagnosis;
     let mut config = base;
     config.high.debounce.fail_time = o.fail_times.get(chosen).copied().unwrap_or(0.08);
     scale_thresholds(&mut config, &scale, low_scale);
@@ -254,6 +446,7 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
         scale,
         low_scale,
         config,
+        shapes,
     })
 }
 
@@ -262,12 +455,7 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
 /// linear in them).
 pub fn scale_thresholds(config: &mut DiagnoserConfig, scale: &[f64; COUNT], low_scale: f64) {
     for (t, k) in config.high.thresholds.iter_mut().zip(scale) {
-        t.c0 *= k;
-        t.c1 *= k;
-        t.c2 *= k;
-        t.cv *= k;
-        t.cl *= k;
-        t.cy *= k;
+        t.set_coefficients(t.coefficients().map(|c| c * k));
         t.fixed *= k;
     }
     let l = &mut config.low;
@@ -276,7 +464,9 @@ pub fn scale_thresholds(config: &mut DiagnoserConfig, scale: &[f64; COUNT], low_
         &mut l.c_r,
         &mut l.c_r_learned,
         &mut l.c_phi,
+        &mut l.c_phi_learned,
         &mut l.c_dt,
+        &mut l.c_dt_learned,
         &mut l.v0,
         &mut l.fixed,
     ] {
@@ -305,17 +495,22 @@ impl Calibration {
             .enumerate()
         {
             let n = j + 1;
-            let _ = writeln!(s, "# r{n}: scale {k:.3} of the default");
-            let fields = [
-                ("c0", t.c0),
-                ("c1", t.c1),
-                ("c2", t.c2),
-                ("cv", t.cv),
-                ("cl", t.cl),
-                ("cy", t.cy),
-                ("fixed", t.fixed),
-            ];
-            for (f, v) in fields {
+            match &self.shapes {
+                Some((q, f)) => {
+                    if let Some(f) = f.get(j) {
+                        let _ = writeln!(
+                            s,
+                            "# r{n}: shape fitted to the {q} quantile of {} fault-free samples (sustained |r| over the debounce; {:.4} of them above it, mean pinball loss {:.4}), then scaled by {k:.3}",
+                            f.samples, f.above, f.loss
+                        );
+                    }
+                }
+                None => {
+                    let _ = writeln!(s, "# r{n}: scale {k:.3} of the default");
+                }
+            }
+            let terms = ThresholdConstants::TERMS.iter().zip(t.coefficients());
+            for (f, v) in terms.chain([(&"fixed", t.fixed)]) {
                 let _ = writeln!(s, "\"threshold.r{n}.{f}\" = {v:?}");
             }
         }
@@ -326,15 +521,17 @@ impl Calibration {
             self.low_scale
         );
         for (f, v) in [
-            ("c0", l.c0),
-            ("c_r", l.c_r),
-            ("c_r_learned", l.c_r_learned),
-            ("c_phi", l.c_phi),
-            ("c_dt", l.c_dt),
-            ("v0", l.v0),
-            ("fixed", l.fixed),
+            ("threshold.c0", l.c0),
+            ("threshold.c_r", l.c_r),
+            ("threshold.c_r_learned", l.c_r_learned),
+            ("threshold.c_phi", l.c_phi),
+            ("threshold.c_phi_learned", l.c_phi_learned),
+            ("threshold.c_dt", l.c_dt),
+            ("inverter.c_dt_learned", l.c_dt_learned),
+            ("threshold.v0", l.v0),
+            ("threshold.fixed", l.fixed),
         ] {
-            let _ = writeln!(s, "\"lowlevel.threshold.{f}\" = {v:?}");
+            let _ = writeln!(s, "\"lowlevel.{f}\" = {v:?}");
         }
         s
     }
@@ -348,7 +545,7 @@ mod tests {
     /// threshold was not the scaled one at low speed or in a turn.
     #[test]
     fn scaling_scales_every_threshold_exactly() {
-        use wheeldiag_core::threshold::Excitation;
+        use wheeldiag_core::threshold::{Drivers, Excitation};
         let base = DiagnoserConfig::default();
         let mut scaled = base;
         let scale: [f64; COUNT] = core::array::from_fn(|j| 0.5 + 0.25 * j as f64);
@@ -365,6 +562,17 @@ mod tests {
             level: 0.3,
             dynamic: 0.1,
         };
+        let lon = Excitation {
+            level: 0.7,
+            dynamic: 0.2,
+        };
+        let d = Drivers {
+            own: e,
+            lateral: lat,
+            yaw,
+            longitudinal: lon,
+            inv_speed: 0.2,
+        };
         for (j, (a, b)) in base
             .high
             .thresholds
@@ -372,10 +580,7 @@ mod tests {
             .zip(&scaled.high.thresholds)
             .enumerate()
         {
-            let (ta, tb) = (
-                a.threshold_with(e, lat, yaw, 0.2),
-                b.threshold_with(e, lat, yaw, 0.2),
-            );
+            let (ta, tb) = (a.threshold_with(&d), b.threshold_with(&d));
             assert!((tb / ta - scale[j]).abs() < 1e-12, "r{}", j + 1);
             assert!((b.fixed / a.fixed - scale[j]).abs() < 1e-12);
         }

@@ -116,6 +116,9 @@ pub enum Error {
     /// A calibration margin below 1.
     #[error("margin must be >= 1, got {0}")]
     BadMargin(f64),
+    /// A fit quantile outside (0, 1).
+    #[error("--fit: the quantile must be within (0, 1), got {0}")]
+    BadQuantile(f64),
 }
 
 /// An error and its sources, joined by `: ` (what `anyhow` prints for `{:#}`).

@@ -13,6 +13,7 @@
 pub mod calibrate;
 mod error;
 pub mod exec;
+pub mod fit;
 pub mod html;
 pub mod merge;
 pub mod metrics;

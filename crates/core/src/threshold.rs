@@ -41,6 +41,16 @@
 //!   relaxation and combined slip, none of them in eqs. 4 and 8) scale with the rate of change
 //!   of the kinematic lateral acceleration.
 //!
+//! Four more terms generalise the form to the other drivers of the residuals' model error, so
+//! that a threshold fitted to fault-free data (`wheeldiag calibrate --fit`) can put its margin
+//! where the model error is: the steady lateral and longitudinal excitations and the dynamic
+//! part of the kinematic yaw rate, all commands or kinematic quantities (no sensor a residual
+//! watches, so that a sensor fault cannot raise its own threshold):
+//!
+//! ```text
+//! + ca_j · LP{|v_x² δ / l|} + cyd_j · LP{|HP{v_x δ / l}|} + cx_j · LP{|Σ T_m / (r_eff m)|} + cxd_j · LP{|HP{Σ T_m / (r_eff m)}|}
+//! ```
+//!
 //! In fixed mode the threshold is the constant `fixed_j` instead.
 
 use crate::math::filter::{HighPass, LowPass, all_finite, pole};
@@ -62,6 +72,32 @@ pub struct ThresholdConstants {
     pub cl: f64,
     /// Gain cy on the smoothed kinematic yaw rate `LP{|v_x δ / l|}`, residual unit per rad/s.
     pub cy: f64,
+    /// Gain ca on the smoothed kinematic lateral acceleration `LP{|v_x² δ / l|}`, residual unit
+    /// per m/s².
+    pub ca: f64,
+    /// Gain cyd on the dynamic part of the kinematic yaw rate, residual unit per rad/s.
+    pub cyd: f64,
+    /// Gain cx on the smoothed commanded acceleration `LP{|Σ T_m / (r_eff m)|}`, residual unit
+    /// per m/s².
+    pub cx: f64,
+    /// Gain cxd on its dynamic part, residual unit per m/s².
+    pub cxd: f64,
+}
+
+/// What drives the model error of the residuals in one step: the filtered exciting inputs
+/// ([`crate::residual::excitation`]) and the inverse speed.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Drivers {
+    /// The residual's own exciting input.
+    pub own: Excitation,
+    /// Kinematic lateral acceleration `v_x² δ / l`, m/s².
+    pub lateral: Excitation,
+    /// Kinematic yaw rate `v_x δ / l`, rad/s.
+    pub yaw: Excitation,
+    /// Commanded acceleration `Σ T_m / (r_eff m)`, m/s².
+    pub longitudinal: Excitation,
+    /// `1 / max(v_x, v_gate)`, 1/(m/s).
+    pub inv_speed: f64,
 }
 
 /// The two filtered magnitudes of one exciting input.
@@ -212,23 +248,51 @@ impl ThresholdConstants {
         }
     }
 
-    /// The threshold with the speed, lateral and yaw terms of the module formula: `inv_speed`
-    /// is `1 / max(v_x, v_gate)` (1/(m/s)), `lateral` the excitation of `v_x² δ / l`, `yaw`
-    /// that of `v_x δ / l`.
+    /// The threshold of the whole module formula for drivers `d`.
     #[inline]
-    pub fn threshold_with(
-        &self,
-        e: Excitation,
-        lateral: Excitation,
-        yaw: Excitation,
-        inv_speed: f64,
-    ) -> f64 {
-        self.c0
-            + self.c1 * e.level
-            + self.c2 * e.dynamic
-            + self.cv * inv_speed
-            + self.cl * lateral.dynamic
-            + self.cy * yaw.level
+    pub fn threshold_with(&self, d: &Drivers) -> f64 {
+        (self.c0 + self.c1 * d.own.level + self.c2 * d.own.dynamic + self.cv * d.inv_speed)
+            + (self.cl * d.lateral.dynamic + self.cy * d.yaw.level + self.ca * d.lateral.level)
+            + (self.cyd * d.yaw.dynamic
+                + self.cx * d.longitudinal.level
+                + self.cxd * d.longitudinal.dynamic)
+    }
+
+    /// The threshold's terms for drivers `d`, in the order of [`Self::TERMS`] (the fit of
+    /// `wheeldiag calibrate`): each the driver a coefficient multiplies.
+    pub fn terms(d: &Drivers) -> [f64; 10] {
+        [
+            1.0,
+            d.own.level,
+            d.own.dynamic,
+            d.inv_speed,
+            d.lateral.dynamic,
+            d.yaw.level,
+            d.lateral.level,
+            d.yaw.dynamic,
+            d.longitudinal.level,
+            d.longitudinal.dynamic,
+        ]
+    }
+
+    /// The names of the coefficients of [`Self::terms`] (`threshold.rN.NAME`).
+    pub const TERMS: [&'static str; 10] =
+        ["c0", "c1", "c2", "cv", "cl", "cy", "ca", "cyd", "cx", "cxd"];
+
+    /// The coefficients in the order of [`Self::TERMS`].
+    pub fn coefficients(&self) -> [f64; 10] {
+        [
+            self.c0, self.c1, self.c2, self.cv, self.cl, self.cy, self.ca, self.cyd, self.cx,
+            self.cxd,
+        ]
+    }
+
+    /// Sets the coefficients in the order of [`Self::TERMS`] (`fixed` is kept).
+    pub fn set_coefficients(&mut self, c: [f64; 10]) {
+        [
+            self.c0, self.c1, self.c2, self.cv, self.cl, self.cy, self.ca, self.cyd, self.cx,
+            self.cxd,
+        ] = c;
     }
 }
 
@@ -245,6 +309,10 @@ mod tests {
         cv: 0.0,
         cl: 0.0,
         cy: 0.0,
+        ca: 0.0,
+        cyd: 0.0,
+        cx: 0.0,
+        cxd: 0.0,
     };
 
     #[test]
@@ -258,11 +326,15 @@ mod tests {
             yaw = f.update(0.4);
         }
         let none = Excitation::default();
-        let base = front.threshold_with(none, none, none, 0.0);
+        let drivers = |yaw| Drivers {
+            yaw,
+            ..Drivers::default()
+        };
+        let base = front.threshold_with(&drivers(none));
         assert_eq!(base, 2.0);
-        let turning = front.threshold_with(none, none, yaw, 0.0);
+        let turning = front.threshold_with(&drivers(yaw));
         assert_relative_eq!(turning - base, 15.0 * 0.4, epsilon = 1e-6);
-        assert_relative_eq!(C.threshold_with(none, none, yaw, 0.0), 2.0);
+        assert_relative_eq!(C.threshold_with(&drivers(yaw)), 2.0);
     }
 
     #[test]

@@ -92,6 +92,7 @@ pub fn calibrate(args: CalibrateArgs, quiet: bool) -> Result<()> {
         margin: args.margin,
         fail_times: args.debounce,
         jobs: args.jobs,
+        fit: args.fit,
     };
     let cal = cal::calibrate(&c, &opts)?;
     let text = cal.to_toml(&args.file.display().to_string(), &opts);

@@ -132,6 +132,10 @@ pub struct CalibrateArgs {
     /// Worker threads; default: all cores.
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Fit the high-level thresholds' shapes (all their terms) to this quantile of the
+    /// fault-free sustained residuals first, then scale them to the false-alarm budget.
+    #[arg(long, value_name = "QUANTILE")]
+    pub fit: Option<f64>,
     /// Write the `[diagnosis]` table here (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -33,6 +33,7 @@
 //! | `threshold.rN.cv` | speed term: `cv / max(v_x, gate.slip_speed)` | r_N unit · m/s | | |
 //! | `threshold.rN.cl` | gain on the high-passed kinematic lateral acceleration | r_N unit / (m/s²) | | |
 //! | `threshold.rN.cy` | gain on the smoothed kinematic yaw rate `v_x δ / l` | r_N unit / (rad/s) | | |
+//! | `threshold.rN.ca`, `threshold.rN.cyd`, `threshold.rN.cx`, `threshold.rN.cxd` | gains on the smoothed kinematic lateral acceleration, the dynamic part of the kinematic yaw rate, the smoothed commanded acceleration and its dynamic part (`crate::threshold`) | r_N unit per m/s², per rad/s, per m/s², per m/s² | 0 | fitted by `wheeldiag calibrate --fit` |
 //! | `threshold.rN.fixed` | r_N's threshold in fixed mode | r_N unit | | |
 //! | `debounce.fail_time` | evidence needed to raise an event | s | 0.2 | the fast residuals (r5-r8, direct sensor comparisons) fire 0.1-0.2 s before the filtered wheel residuals: an a_x fault first raises r6 alone, which matched the steering column |
 //! | `debounce.heal_time` | absence of evidence needed to clear it | s | 0.3 | |
@@ -103,6 +104,10 @@ const fn th(c0: f64, c1: f64, c2: f64, fixed: f64) -> ThresholdConstants {
         cv: 0.0,
         cl: 0.0,
         cy: 0.0,
+        ca: 0.0,
+        cyd: 0.0,
+        cx: 0.0,
+        cxd: 0.0,
     }
 }
 
@@ -267,6 +272,10 @@ impl HighLevelConfig {
                 "cv" => t.cv = v,
                 "cl" => t.cl = v,
                 "cy" => t.cy = v,
+                "ca" => t.ca = v,
+                "cyd" => t.cyd = v,
+                "cx" => t.cx = v,
+                "cxd" => t.cxd = v,
                 _ => return Err(unknown()),
             }
         }

@@ -41,7 +41,7 @@ use crate::isolation::matrix::{COLUMNS, SignatureMatrix, TABLE2};
 use crate::residual::inputs::InputConditioner;
 use crate::residual::{COUNT, ResidualGenerator, ResidualValues, bit, excitation};
 use crate::sample::VehicleSample;
-use crate::threshold::ExcitationBank;
+use crate::threshold::{Drivers, Excitation, ExcitationBank};
 use crate::vehicle::VehicleModelParams;
 
 /// A fault id of the high level: a target of the matrix, or `unknown` (`diagnosis.json`).
@@ -254,6 +254,21 @@ impl HighLevelDiagnoser {
         &self.out
     }
 
+    /// The drivers of residual `r_{j+1}`'s threshold in the last step ([`crate::threshold`]):
+    /// what the terms of its adaptive threshold multiply (for a threshold fitted to data).
+    pub fn drivers(&self, j: usize) -> Drivers {
+        let own = excitation::OF_RESIDUAL
+            .get(j)
+            .map_or(Excitation::default(), |e| self.excitation.get(*e));
+        Drivers {
+            own,
+            lateral: self.excitation.get(excitation::LATERAL),
+            yaw: self.excitation.get(excitation::YAW),
+            longitudinal: self.excitation.get(excitation::LONGITUDINAL),
+            inv_speed: self.out.values.inv_speed,
+        }
+    }
+
     /// Diagnoses one vehicle sample.
     pub fn step(&mut self, s: &VehicleSample) -> &HighLevelOutput {
         let x = self.inputs.condition(s);
@@ -278,12 +293,17 @@ impl HighLevelDiagnoser {
             }
         } else {
             self.excitation.update(&v.excitation);
-            let lateral = self.excitation.get(excitation::LATERAL);
-            let yaw = self.excitation.get(excitation::YAW);
-            let inv_speed = v.inv_speed;
+            let mut d = Drivers {
+                own: Excitation::default(),
+                lateral: self.excitation.get(excitation::LATERAL),
+                yaw: self.excitation.get(excitation::YAW),
+                longitudinal: self.excitation.get(excitation::LONGITUDINAL),
+                inv_speed: v.inv_speed,
+            };
             let per_residual = self.thresholds.iter().zip(excitation::OF_RESIDUAL);
             for (th, (c, e)) in out.thresholds.iter_mut().zip(per_residual) {
-                *th = c.threshold_with(self.excitation.get(e), lateral, yaw, inv_speed);
+                d.own = self.excitation.get(e);
+                *th = c.threshold_with(&d);
             }
         }
         // An uncalibrated wheel's slip offset (`residual::radius`), in both modes.
