@@ -70,6 +70,27 @@ pub enum Command {
     Campaign(CampaignArgs),
     /// Choose thresholds and debounce from a campaign's runs without faults.
     Calibrate(CalibrateArgs),
+    /// Write the diagnoser as an FMI Co-Simulation FMU for linux x86-64 (docs/fmu.md): the
+    /// `motor` unit (low level of one drive) or the `vehicle` unit (high level and Table 6).
+    Fmu {
+        /// Which unit.
+        #[arg(value_enum)]
+        unit: FmuUnit,
+        /// FMI version: 2 (FMI 2.0) or 3 (FMI 3.0).
+        #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
+        fmi: u8,
+        /// The FMU file to write (replaced atomically if it exists).
+        #[arg(long)]
+        out: PathBuf,
+        /// A recording's meta.toml whose [vehicle], [motor], [inverter], [diagnosis] and
+        /// [rates] give the parameter defaults (default: the presets).
+        #[arg(long)]
+        meta: Option<PathBuf>,
+        /// The compiled libwheeldiag_fmu.so (default: $WHEELDIAG_FMU_LIBRARY, else next to
+        /// this executable or in ../lib from it).
+        #[arg(long)]
+        library: Option<PathBuf>,
+    },
     /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
     Presets {
         /// Show only this preset.
@@ -135,6 +156,15 @@ pub struct CalibrateArgs {
     /// Write the `[diagnosis]` table here (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// A unit of `fmu`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FmuUnit {
+    /// The low level of one drive, at the motor-control rate.
+    Motor,
+    /// The high level and the Table 6 integration, at the vehicle rate.
+    Vehicle,
 }
 
 /// A log format of `--format` (the formats of [`wheeldiag_logs::Format`]).
@@ -250,6 +280,41 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Campaign(args) => crate::campaign_cmd::campaign(args, cli.quiet),
         Command::Calibrate(args) => crate::campaign_cmd::calibrate(args, cli.quiet),
+        Command::Fmu {
+            unit,
+            fmi,
+            out,
+            meta,
+            library,
+        } => {
+            let kind = match unit {
+                FmuUnit::Motor => wheeldiag_fmu::UnitKind::Motor,
+                FmuUnit::Vehicle => wheeldiag_fmu::UnitKind::Vehicle,
+            };
+            let version = if fmi == 2 {
+                wheeldiag_fmu::FmiVersion::V2
+            } else {
+                wheeldiag_fmu::FmiVersion::V3
+            };
+            let r = wheeldiag_fmu::package::make(
+                kind,
+                version,
+                meta.as_deref(),
+                library.as_deref(),
+                &out,
+            )?;
+            if !cli.quiet {
+                println!(
+                    "wrote {} (FMI {fmi}.0 Co-Simulation, {} unit: {} variables, {} parameters, {} bytes)",
+                    r.path.display(),
+                    kind.as_str(),
+                    r.variables,
+                    r.parameters,
+                    r.bytes
+                );
+            }
+            Ok(())
+        }
         Command::Presets { name } => {
             print!("{}", crate::presets_cmd::listing(name.as_deref())?);
             Ok(())
