@@ -42,12 +42,10 @@ if ! have_venv; then
     flock -u 9
 fi
 
-# The debug binary and the FMU library (no-ops after `cargo test --workspace`). The library
-# is built as its own package, so `wheeldiag fmu` finds it next to the binary.
+# The debug binary, and with it the FMU library (a no-op after `cargo test --workspace`):
+# `wheeldiag fmu` takes the newer of target/debug/libwheeldiag_fmu.so and its deps/ copy.
 cargo build --quiet --locked -p wheeldiag --bin wheeldiag
-cargo build --quiet --locked -p wheeldiag-fmu --lib
 BIN="$CARGO_TARGET_DIR/debug"
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/wheeldiag-fmu-check.XXXXXX")"
 trap 'rm -rf "$WORK"' EXIT
-export WHEELDIAG_FMU_LIBRARY="$BIN/libwheeldiag_fmu.so"
 timeout 600 "$VENV/bin/python" scripts/fmu_check.py --wheeldiag "$BIN/wheeldiag" --work "$WORK/run" "$@"
