@@ -731,3 +731,67 @@ fn vehicle_step(v: &mut VehicleRun, vals: &mut [f64], t: f64, log: Option<&mut V
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::defaults::Defaults;
+
+    fn motor() -> Instance {
+        let d = Defaults::from_meta(None).unwrap();
+        let l = Layout::motor(&d.motor);
+        let vals = Instance::start_values(&l);
+        Instance::new(Arc::new(l), "t", vals, Box::new(NoLogger), false)
+    }
+
+    fn ready() -> Instance {
+        let mut i = motor();
+        i.set_start_time(1.0).unwrap();
+        i.enter_initialization("e").unwrap();
+        i.exit_initialization("x").unwrap();
+        i
+    }
+
+    #[test]
+    fn steps_shorter_than_the_period_sample_on_the_grid_only() {
+        let mut i = ready();
+        let dt = 5e-5;
+        let ins: Vec<u32> = (MOTOR_IN as u32..MOTOR_IN as u32 + 6).collect();
+        let mut r = [0.0];
+        let mut changes = 0;
+        let mut last = f64::NAN;
+        // Steps of a quarter period: the diagnosis (and so r13) changes once per period.
+        for k in 0..400 {
+            let t = 1.0 + k as f64 * dt / 4.0;
+            let x = k as f64 * 0.01;
+            i.set("s", VarType::Float64, &ins, &[x, -x, 0.1, 10.0, 1.0, 2.0])
+                .unwrap();
+            i.do_step("d", t, dt / 4.0).unwrap();
+            i.get("g", VarType::Float64, &[MOTOR_OUT as u32], &mut r)
+                .unwrap();
+            if r[0] != last {
+                changes += 1;
+                last = r[0];
+            }
+        }
+        assert!((99..=101).contains(&changes), "{changes}");
+        assert!((i.time() - (1.0 + 100.0 * dt)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_grid_starts_at_the_start_time_and_long_steps_are_refused() {
+        let mut i = ready();
+        assert!(i.do_step("d", 0.0, 5e-5).is_err());
+        assert_eq!(i.state(), State::Error);
+        let mut i = ready();
+        assert!(i.do_step("d", 1.0, 5e-5).is_ok());
+        assert_eq!(i.do_step("d", 1.00005, 2e-4), Err(Failed(Status::Error)));
+        // A snapshot of another unit is refused.
+        let d = Defaults::from_meta(None).unwrap();
+        let l = Layout::vehicle(&d.vehicle);
+        let vals = Instance::start_values(&l);
+        let v = Instance::new(Arc::new(l), "v", vals, Box::new(NoLogger), false);
+        let mut i = ready();
+        assert!(i.restore("r", &v.snapshot()).is_err());
+    }
+}
