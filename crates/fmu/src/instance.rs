@@ -489,7 +489,8 @@ impl Instance {
                 &format!("{f}: communicationStepSize {h} must be finite and > 0"),
             ));
         }
-        if !((t - self.s.time).abs() <= tol) {
+        let on_time = (t - self.s.time).abs() <= tol;
+        if !on_time {
             let msg = format!(
                 "{f}: currentCommunicationPoint {t} is not the unit's time {}",
                 self.s.time
@@ -517,11 +518,10 @@ impl Instance {
         let mut events: Vec<String> = Vec::new();
         let vals = &mut self.s.vals;
         match self.s.run.as_mut() {
-            Some(Run::Motor(m)) => {
-                if sample {
-                    motor_step(m, vals, t, debug.then_some(&mut events));
-                }
+            Some(Run::Motor(m)) if sample => {
+                motor_step(m, vals, t, debug.then_some(&mut events));
             }
+            Some(Run::Motor(_)) => {}
             Some(Run::Vehicle(v)) => {
                 vehicle_low_inputs(v, vals, t);
                 if sample {

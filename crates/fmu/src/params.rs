@@ -642,26 +642,26 @@ pub fn vehicle_params(s: &VehicleSetup) -> Vec<Param> {
     for (j, t) in c.thresholds.iter().enumerate() {
         let n = j + 1;
         let (ru, iu) = residual_units(j);
-        let per_input = ru.div(iu);
+        let per_input = ru.over(iu);
         let fields: [(&str, Unit, &str, f64); 7] = [
             ("c0", ru, "constant part", t.c0),
             ("c1", per_input, "static gain on the exciting input", t.c1),
             ("c2", per_input, "dynamic gain T1/T2", t.c2),
             (
                 "cv",
-                ru.mul(Unit::M_PER_S),
+                ru.times(Unit::M_PER_S),
                 "speed term cv / max(v_x, gate.slip_speed)",
                 t.cv,
             ),
             (
                 "cl",
-                ru.div(Unit::M_PER_S2),
+                ru.over(Unit::M_PER_S2),
                 "gain on the high-passed kinematic lateral acceleration",
                 t.cl,
             ),
             (
                 "cy",
-                ru.div(Unit::RAD_PER_S),
+                ru.over(Unit::RAD_PER_S),
                 "gain on the smoothed kinematic yaw rate v_x delta / l",
                 t.cy,
             ),

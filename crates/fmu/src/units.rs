@@ -71,7 +71,7 @@ impl Unit {
     pub const HENRY: Unit = named("H", 1, 2, -2, -2, 0);
 
     /// The quotient (named by its exponents).
-    pub fn div(self, o: Unit) -> Unit {
+    pub fn over(self, o: Unit) -> Unit {
         let mut e = self.exp;
         for (a, b) in e.iter_mut().zip(o.exp) {
             *a -= b;
@@ -83,7 +83,7 @@ impl Unit {
     }
 
     /// The product (named by its exponents).
-    pub fn mul(self, o: Unit) -> Unit {
+    pub fn times(self, o: Unit) -> Unit {
         let mut e = self.exp;
         for (a, b) in e.iter_mut().zip(o.exp) {
             *a += b;
@@ -141,10 +141,10 @@ mod tests {
     fn names_follow_the_exponents() {
         assert_eq!(Unit::RAD_PER_S2.name(), "rad/s2");
         assert_eq!(Unit::KG_M2.name(), "kg.m2");
-        assert_eq!(Unit::RAD_PER_S2.div(Unit::RAD_PER_S2).name(), "1");
-        assert_eq!(Unit::M_PER_S.div(Unit::M_PER_S2).name(), "s");
-        assert_eq!(Unit::M_PER_S2.div(Unit::RAD_PER_S).name(), "m/(s.rad)");
-        assert_eq!(Unit::RAD_PER_S2.mul(Unit::M_PER_S).name(), "m.rad/s3");
+        assert_eq!(Unit::RAD_PER_S2.over(Unit::RAD_PER_S2).name(), "1");
+        assert_eq!(Unit::M_PER_S.over(Unit::M_PER_S2).name(), "s");
+        assert_eq!(Unit::M_PER_S2.over(Unit::RAD_PER_S).name(), "m/(s.rad)");
+        assert_eq!(Unit::RAD_PER_S2.times(Unit::M_PER_S).name(), "m.rad/s3");
         assert_eq!(Unit::OHM.name(), "Ohm");
         assert_eq!(Unit::NM.exp, [1, 2, -2, 0, 0]);
     }

@@ -425,9 +425,9 @@ unsupported! {
     fmi3EnterConfigurationMode() "no structural parameters";
     fmi3ExitConfigurationMode() "no structural parameters";
     fmi3EvaluateDiscreteStates() "providesEvaluateDiscreteStates = false";
-    fmi3UpdateDiscreteStates(_a: *mut bool, _b: *mut bool, _c: *mut bool, _d: *mut bool, _e: *mut bool, _f: *mut c_double) "hasEventMode = false";
+    fmi3UpdateDiscreteStates(_a: *mut bool, _b: *mut bool, _x: *mut bool, _d: *mut bool, _e: *mut bool, _f: *mut c_double) "hasEventMode = false";
     fmi3EnterContinuousTimeMode() "Co-Simulation only";
-    fmi3CompletedIntegratorStep(_a: bool, _b: *mut bool, _c: *mut bool) "Co-Simulation only";
+    fmi3CompletedIntegratorStep(_a: bool, _b: *mut bool, _x: *mut bool) "Co-Simulation only";
     fmi3SetTime(_t: c_double) "Co-Simulation only";
     fmi3SetContinuousStates(_x: *const c_double, _n: usize) "Co-Simulation only";
     fmi3GetContinuousStateDerivatives(_x: *mut c_double, _n: usize) "Co-Simulation only";
@@ -437,10 +437,10 @@ unsupported! {
     fmi3GetNumberOfEventIndicators(_n: *mut usize) "Co-Simulation only";
     fmi3GetNumberOfContinuousStates(_n: *mut usize) "Co-Simulation only";
     fmi3GetNumberOfVariableDependencies(_vr: u32, _n: *mut usize) "providesPerElementDependencies = false";
-    fmi3GetVariableDependencies(_vr: u32, _a: *mut usize, _b: *mut u32, _c: *mut usize, _d: *mut c_int, _n: usize) "providesPerElementDependencies = false";
-    fmi3GetDirectionalDerivative(_a: *const u32, _b: usize, _c: *const u32, _d: usize, _e: *const c_double, _f: usize, _g: *mut c_double, _h: usize) "providesDirectionalDerivatives = false";
-    fmi3GetAdjointDerivative(_a: *const u32, _b: usize, _c: *const u32, _d: usize, _e: *const c_double, _f: usize, _g: *mut c_double, _h: usize) "providesAdjointDerivatives = false";
-    fmi3GetOutputDerivatives(_a: *const u32, _b: usize, _c: *const c_int, _d: *mut c_double, _e: usize) "maxOutputDerivativeOrder = 0";
+    fmi3GetVariableDependencies(_vr: u32, _a: *mut usize, _b: *mut u32, _x: *mut usize, _d: *mut c_int, _n: usize) "providesPerElementDependencies = false";
+    fmi3GetDirectionalDerivative(_a: *const u32, _b: usize, _x: *const u32, _d: usize, _e: *const c_double, _f: usize, _g: *mut c_double, _h: usize) "providesDirectionalDerivatives = false";
+    fmi3GetAdjointDerivative(_a: *const u32, _b: usize, _x: *const u32, _d: usize, _e: *const c_double, _f: usize, _g: *mut c_double, _h: usize) "providesAdjointDerivatives = false";
+    fmi3GetOutputDerivatives(_a: *const u32, _b: usize, _x: *const c_int, _d: *mut c_double, _e: usize) "maxOutputDerivativeOrder = 0";
     fmi3SerializedFMUStateSize(_s: *mut c_void, _n: *mut usize) "canSerializeFMUState = false";
     fmi3SerializeFMUState(_s: *mut c_void, _b: *mut u8, _n: usize) "canSerializeFMUState = false";
     fmi3DeserializeFMUState(_b: *const u8, _n: usize, _s: *mut *mut c_void) "canSerializeFMUState = false";
