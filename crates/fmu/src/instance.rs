@@ -147,6 +147,8 @@ pub struct Snapshot {
 /// One instance.
 pub struct Instance {
     layout: Arc<Layout>,
+    /// Type and causality by value reference (the hot path of the setters reads only this).
+    slots: Vec<(VarType, Causality)>,
     name: String,
     logger: Box<dyn Logger>,
     debug_events: bool,
@@ -169,8 +171,10 @@ impl Instance {
     ) -> Self {
         let kind = layout.kind;
         let vals = defaults.clone();
+        let slots = layout.vars.iter().map(|v| (v.ty, v.causality)).collect();
         Instance {
             layout,
+            slots,
             name: name.to_string(),
             logger,
             debug_events,
@@ -379,90 +383,110 @@ impl Instance {
         dst.clone_from(&self.s);
     }
 
-    fn check_vr(&mut self, f: &str, vr: u32, ty: VarType) -> CallResult<usize> {
+    /// The index of `vr` if it is a variable of type `ty`, else why not.
+    fn lookup(&self, f: &str, vr: u32, ty: VarType) -> Result<usize, String> {
         let i = vr as usize;
         match self.layout.vars.get(i) {
             Some(v) if v.ty == ty => Ok(i),
-            Some(v) => {
-                let msg = format!(
-                    "{f}: value reference {vr} is {} of type {:?}, not {ty:?}",
-                    v.name, v.ty
-                );
-                Err(self.fail(Status::Error, &msg))
-            }
-            None => Err(self.fail(Status::Error, &format!("{f}: unknown value reference {vr}"))),
+            Some(v) => Err(format!(
+                "{f}: value reference {vr} is {} of type {:?}, not {ty:?}",
+                v.name, v.ty
+            )),
+            None => Err(format!("{f}: unknown value reference {vr}")),
         }
     }
 
     /// Reads values (any state but `Instantiated`).
     pub fn get(&mut self, f: &str, ty: VarType, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.require(
-            f,
-            &[
-                State::Initialization,
-                State::Step,
-                State::Terminated,
-                State::Error,
-            ],
-        )?;
+        if !matches!(
+            self.s.state,
+            State::Initialization | State::Step | State::Terminated | State::Error
+        ) {
+            self.require(f, &[])?;
+        }
         if vrs.len() != out.len() {
             return Err(self.fail(Status::Error, &format!("{f}: nValues != nvr")));
         }
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            let i = self.check_vr(f, *vr, ty)?;
-            *o = if i == 0 {
-                self.s.time
-            } else {
-                self.s.vals.get(i).copied().unwrap_or(f64::NAN)
-            };
+            let i = *vr as usize;
+            if i != 0 && self.slots.get(i).is_some_and(|s| s.0 == ty) {
+                *o = self.s.vals.get(i).copied().unwrap_or(f64::NAN);
+                continue;
+            }
+            match self.lookup(f, *vr, ty) {
+                Ok(0) => *o = self.s.time,
+                Ok(i) => *o = self.s.vals.get(i).copied().unwrap_or(f64::NAN),
+                Err(msg) => return Err(self.fail(Status::Error, &msg)),
+            }
         }
         Ok(())
     }
 
+    /// Why `x` cannot be written to `vr` now, if it cannot.
+    fn refusal(&self, f: &str, ty: VarType, vr: u32, x: f64) -> Result<usize, String> {
+        let i = self.lookup(f, vr, ty)?;
+        let Some(v) = self.layout.vars.get(i) else {
+            return Err(format!("{f}: unknown value reference {vr}"));
+        };
+        match v.causality {
+            Causality::Input => {
+                if ty == VarType::Int32 && !(0.0..=2.0).contains(&x) {
+                    return Err(format!("{f}: {} = {x}: must be 0, 1 or 2", v.name));
+                }
+            }
+            Causality::Parameter => {
+                if self.s.state == State::Step {
+                    return Err(format!(
+                        "{f}: {} is a fixed parameter: settable only before the end of initialisation",
+                        v.name
+                    ));
+                }
+                if let Err(e) = self.check_param(&v.name, x) {
+                    return Err(format!("{f}: {} = {x} refused: {}", v.name, e.reason()));
+                }
+            }
+            Causality::Output | Causality::Independent => {
+                return Err(format!("{f}: {} is not an input or parameter", v.name));
+            }
+        }
+        Ok(i)
+    }
+
     /// Writes values: parameters before the end of initialisation, inputs before and between
     /// steps; parameter values are checked one by one here (and together at the end of
-    /// initialisation), integer inputs must be 0, 1 or 2.
+    /// initialisation), integer inputs must be 0, 1 or 2, Booleans are stored as 0 or 1.
     pub fn set(&mut self, f: &str, ty: VarType, vrs: &[u32], values: &[f64]) -> CallResult {
-        self.require(
-            f,
-            &[State::Instantiated, State::Initialization, State::Step],
-        )?;
+        if !matches!(
+            self.s.state,
+            State::Instantiated | State::Initialization | State::Step
+        ) {
+            self.require(f, &[])?;
+        }
         if vrs.len() != values.len() {
             return Err(self.fail(Status::Error, &format!("{f}: nValues != nvr")));
         }
-        let layout = Arc::clone(&self.layout);
         for (vr, x) in vrs.iter().zip(values) {
-            let i = self.check_vr(f, *vr, ty)?;
-            let Some(v) = layout.vars.get(i) else {
-                return Err(self.fail(Status::Error, &format!("{f}: unknown value reference {vr}")));
-            };
-            match v.causality {
-                Causality::Input => {
-                    if ty == VarType::Int32 && !(0.0..=2.0).contains(x) {
-                        let msg = format!("{f}: {} = {x}: must be 0, 1 or 2", v.name);
-                        return Err(self.fail(Status::Error, &msg));
-                    }
+            let i = *vr as usize;
+            // The usual call: a Real input.
+            if ty == VarType::Float64
+                && self.slots.get(i) == Some(&(VarType::Float64, Causality::Input))
+            {
+                if let Some(slot) = self.s.vals.get_mut(i) {
+                    *slot = *x;
                 }
-                Causality::Parameter => {
-                    if self.s.state == State::Step {
-                        let msg = format!(
-                            "{f}: {} is a fixed parameter: settable only before the end of initialisation",
-                            v.name
-                        );
-                        return Err(self.fail(Status::Error, &msg));
-                    }
-                    if let Err(e) = self.check_param(&v.name, *x) {
-                        let msg = format!("{f}: {} = {x} refused: {}", v.name, e.reason());
-                        return Err(self.fail(Status::Error, &msg));
-                    }
-                }
-                Causality::Output | Causality::Independent => {
-                    let msg = format!("{f}: {} is not an input or parameter", v.name);
-                    return Err(self.fail(Status::Error, &msg));
-                }
+                continue;
             }
+            let i = match self.refusal(f, ty, *vr, *x) {
+                Ok(i) => i,
+                Err(msg) => return Err(self.fail(Status::Error, &msg)),
+            };
+            let x = if ty == VarType::Bool {
+                f64::from(u8::from(*x != 0.0))
+            } else {
+                *x
+            };
             if let Some(slot) = self.s.vals.get_mut(i) {
-                *slot = *x;
+                *slot = x;
             }
         }
         Ok(())
@@ -506,13 +530,15 @@ impl Instance {
         let due = self.s.start + self.s.next as f64 * dt;
         let sample = t + tol >= due;
         if sample {
-            // The next grid point after t (normally `next + 1`).
-            let k = ((t + tol - self.s.start) / dt).floor() + 1.0;
-            self.s.next = if k.is_finite() && k > 0.0 {
-                k as u64
-            } else {
-                self.s.next + 1
-            };
+            self.s.next += 1;
+            if t + tol >= due + dt {
+                // Off the grid (a master's steps not dividing the period): the next grid
+                // point after t.
+                let k = ((t + tol - self.s.start) / dt).floor() + 1.0;
+                if k.is_finite() && k > 0.0 {
+                    self.s.next = k as u64;
+                }
+            }
         }
         let debug = self.debug_events;
         let mut events: Vec<String> = Vec::new();
