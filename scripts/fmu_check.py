@@ -6,7 +6,9 @@
    gives on it: the four motor units on the motor logs (each unit's events: the same targets,
    onsets within one motor step), then the vehicle unit on the vehicle log plus the motor
    units' `fault.*` outputs (the integrated events: the same targets and tolerability, onsets
-   within one vehicle step); and a motor unit on a motor-bench recording.
+   within one vehicle step); and a motor unit on a motor-bench recording. The vehicle unit fed
+   the same rows exactly (fmpy's raw interface: simulate_fmu interpolates its inputs between
+   rows, which moved one onset by a sample) gives the high-level events exactly.
 3. Wrong call orders, bad parameter values, a wrong GUID, a wrong communication point return
    an error status (fmpy raises FMICallException, or instantiation fails); the process lives
    on and `reset` makes the instance usable again.
@@ -117,10 +119,22 @@ def compare(name, ours, ref, step, tolerability=True):
         for e in es
     )
     check(
-        f"{name}: {len(ref)} events as wheeldiag diagnose (max |dt| {worst * 1e3:.3f} ms, step {step * 1e3:.3f} ms)",
+        f"{name}: {len(ref)} events as wheeldiag diagnose (max |dt| {worst * 1e3:.3f} ms, tolerance {step * 1e3:.3f} ms)",
         ok,
         f"\n  fmu:       {fmt(ours)}\n  reference: {fmt(ref)}",
     )
+
+
+def merged(events):
+    """Events of one target that end where the next begins (Table 6's escalation: tolerable,
+    then intolerable) as one: what a motor unit alone (no high level) reports."""
+    out = []
+    for e in sorted(events, key=lambda e: (e["fault"], e["detected_at"])):
+        if out and out[-1]["fault"] == e["fault"] and out[-1]["cleared_at"] == e["detected_at"]:
+            out[-1] = dict(out[-1], cleared_at=e["cleared_at"])
+        else:
+            out.append(dict(e))
+    return out
 
 
 def reference(wheeldiag, rec, work, name):
@@ -166,7 +180,7 @@ def equality(args, fmus, work):
                 ours = []
                 for s in SLOTS:
                     ours += events_of(res, f"fault.{s}", f"motor.{wheel}.{s}")
-                want = [e for e in ref if e["fault"] in {f"motor.{wheel}.{s}" for s in SLOTS}]
+                want = merged([e for e in ref if e["fault"] in {f"motor.{wheel}.{s}" for s in SLOTS}])
                 compare(
                     f"FMI {v}.0 motor unit on {name}/motor_{wheel}", ours, want, dt_m, tolerability=False
                 )
@@ -193,6 +207,19 @@ def equality(args, fmus, work):
             for col in vout:
                 ours += events_of(res, col, col[len("fault."):])
             compare(f"FMI {v}.0 vehicle unit on {name} (with the four motor units)", ours, ref, dt_v)
+            # The same rows set exactly (fmpy's raw interface, no input interpolation): the
+            # high-level events are then exactly the reference's (within rounding), the
+            # motor-sensor events within the vehicle step at which their status arrives.
+            ours = raw_vehicle(vfmu, os.path.join(work, f"unzip-{name}-vehicle{v}"), inp, vout, dt_v)
+            low_level = lambda e: e["fault"].split(".")[-1] in SLOTS
+            compare(
+                f"FMI {v}.0 vehicle unit on {name}, rows set exactly: high-level events",
+                [e for e in ours if not low_level(e)], [e for e in ref if not low_level(e)], 1e-9,
+            )
+            compare(
+                f"FMI {v}.0 vehicle unit on {name}, rows set exactly: motor-sensor events",
+                [e for e in ours if low_level(e)], [e for e in ref if low_level(e)], dt_v,
+            )
     # A motor-bench recording: the motor unit alone is the whole diagnosis.
     for scenario in args.bench_scenarios:
         name = os.path.splitext(os.path.basename(scenario))[0]
@@ -210,6 +237,38 @@ def equality(args, fmus, work):
             for s in SLOTS:
                 ours += events_of(res, f"fault.{s}", f"motor.bench.{s}")
             compare(f"FMI {v}.0 motor unit on {name} (bench)", ours, ref, dt_m)
+
+
+def raw_vehicle(fmu, unzipdir, inp, outputs, dt):
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(unzipdir)
+    u = Unit(fmu, unzipdir, "raw")
+    u.init()
+    lows = [n for n in inp.dtype.names if n.startswith("lowlevel.")]
+    set_int = u.fmu.setInt32 if u.v3 else u.fmu.setInteger
+    low_vrs = [u.vr[n] for n in lows]
+    prev = [0] * len(outputs)
+    began = [None] * len(outputs)
+    events = []
+    for row in inp:
+        t = float(row["time"])
+        u.set_real(VEHICLE_IN, [float(row[c]) for c in VEHICLE_IN])
+        set_int(low_vrs, [int(row[n]) for n in lows])
+        u.step(t, dt)
+        now = u.get_int(outputs)
+        for j, (a, b) in enumerate(zip(prev, now)):
+            if a == b:
+                continue
+            if a != 0 and began[j] is not None:
+                began[j]["cleared_at"] = t
+                events.append(began[j])
+                began[j] = None
+            if b != 0:
+                began[j] = {"fault": outputs[j][len("fault."):], "tolerable": b == 1, "detected_at": t, "cleared_at": None}
+        prev = now
+    events += [e for e in began if e is not None]
+    u.free()
+    return events
 
 
 def targets(fmu):
@@ -416,6 +475,26 @@ def isolation(fmus, work, rec):
         check(f"FMI {v}.0: a restored FMU state gives the same outputs again", first == again and any(r[2] for r in first), len(first))
 
 
+# Table 6's escalation: the rr phase-a sensor's gain fault is isolated by the low level
+# (tolerable), then the high level confirms the rr torque deviation it causes and the event
+# goes on as intolerable.
+ESCALATION = """name = "fmu-check-rr-current-a-gain"
+description = "rr phase-a current sensor gain 0.3 from 0.5 s to 1.8 s at 60 km/h, throttle 0.3: tolerable, then intolerable (Table 6)"
+duration = 2.5
+seed = 1
+[initial]
+vx = 16.667
+[driver]
+throttle = 0.3
+[[fault]]
+target = "motor.rr.current_a"
+kind = "gain"
+value = 0.3
+start = 0.5
+end = 1.8
+"""
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--wheeldiag", required=True)
@@ -425,6 +504,10 @@ def main():
     args = ap.parse_args()
     work = args.work
     os.makedirs(work, exist_ok=True)
+    escalation = os.path.join(work, "fmu-check-rr-current-a-gain.toml")
+    with open(escalation, "w") as f:
+        f.write(ESCALATION)
+    args.vehicle_scenarios = args.vehicle_scenarios + [escalation]
     fmus = {}
     for unit in ["motor", "vehicle"]:
         for v in ["2", "3"]:
