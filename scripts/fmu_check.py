@@ -14,6 +14,8 @@
    on and `reset` makes the instance usable again.
 4. Two instances of one loaded library, stepped in turn on different drives, give what each
    gives alone; a saved FMU state restored gives the same outputs again.
+5. A co-simulation master of our own (fmpy's raw interface) runs the five units wired as in
+   docs/fmu.md on a Table 6 escalation and gets the events of `wheeldiag diagnose`.
 
 Prints one line per check and a closing 'N passed, N failed'; exits non-zero on any failure.
 """
@@ -495,6 +497,75 @@ end = 1.8
 """
 
 
+def cosim(fmus, work, rec, ref):
+    """A co-simulation master (Jacobi, one communication step = the motor period): four motor
+    units and the vehicle unit wired as docs/fmu.md says, including flag.W -> degraded. The
+    vehicle unit's events are those of `wheeldiag diagnose`; the rr motor unit's own status
+    follows Table 6 (1, then 2 once the vehicle unit flags the rr drive)."""
+    mlogs = {w: read_csv(os.path.join(rec, f"motor_{w}.csv")) for w in WHEELS}
+    vlog = read_csv(os.path.join(rec, "vehicle.csv"))
+    for v in ["2", "3"]:
+        mf, vf = fmus[f"motor{v}"], fmus[f"vehicle{v}"]
+        dm, dv = os.path.join(work, f"cosim-motor{v}"), os.path.join(work, f"cosim-vehicle{v}")
+        for f, d in [(mf, dm), (vf, dv)]:
+            with zipfile.ZipFile(f) as z:
+                z.extractall(d)
+        motors = {w: Unit(mf, dm, w) for w in WHEELS}
+        veh = Unit(vf, dv, "vehicle")
+        for u in list(motors.values()) + [veh]:
+            u.init()
+        h = 5e-5
+        per = 20
+        outs = [f"fault.{t}" for t in targets(vf)]
+        flags = [f"flag.{w}" for w in WHEELS]
+        get_bool = lambda u, names: (u.fmu.getBoolean)([u.vr[n] for n in names])
+        set_bool = lambda u, names, x: (u.fmu.setBoolean)([u.vr[n] for n in names], x)
+        set_int = (veh.fmu.setInt32 if veh.v3 else veh.fmu.setInteger)
+        low_vrs = [veh.vr[f"lowlevel.{w}.{s}"] for w in WHEELS for s in SLOTS]
+        prev = [0] * len(outs)
+        began = [None] * len(outs)
+        events = []
+        rr_status = []
+        n = len(mlogs["fl"])
+        for k in range(n):
+            t = k * h
+            # Outputs at t (of the steps that ended at t), then inputs at t, then the steps.
+            flag = get_bool(veh, flags)
+            status = []
+            for w in WHEELS:
+                status += motors[w].get_int([f"fault.{s}" for s in SLOTS])
+            rr_status.append(status[9])
+            now = veh.get_int(outs)
+            for j, (a, b) in enumerate(zip(prev, now)):
+                if a == b:
+                    continue
+                at = t - h  # the step that produced them began one step ago
+                if a != 0 and began[j] is not None:
+                    began[j]["cleared_at"] = at
+                    events.append(began[j])
+                    began[j] = None
+                if b != 0:
+                    began[j] = {"fault": outs[j][len("fault."):], "tolerable": b == 1, "detected_at": at, "cleared_at": None}
+            prev = now
+            for i, w in enumerate(WHEELS):
+                row = mlogs[w][k]
+                motors[w].set_real(MOTOR_IN, [float(row[c]) for c in MOTOR_IN])
+                set_bool(motors[w], ["degraded"], [bool(flag[i])])
+            if k % per == 0 and k // per < len(vlog):
+                row = vlog[k // per]
+                veh.set_real(VEHICLE_IN, [float(row[c]) for c in VEHICLE_IN])
+            set_int(low_vrs, status)
+            for w in WHEELS:
+                motors[w].step(t, h)
+            veh.step(t, h)
+        events += [e for e in began if e is not None]
+        compare(f"FMI {v}.0 co-simulation of 4 motor units + vehicle unit at 50 us (flag -> degraded)", events, ref, h)
+        seq = [x for i, x in enumerate(rr_status) if i == 0 or rr_status[i - 1] != x]
+        check(f"FMI {v}.0 co-simulation: the rr motor unit's status goes 0, 1, 2, 0 (Table 6 through degraded)", seq == [0, 1, 2, 0], seq)
+        for u in list(motors.values()) + [veh]:
+            u.free()
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--wheeldiag", required=True)
@@ -519,6 +590,8 @@ def main():
     call_order(fmus, work)
     equality(args, fmus, work)
     isolation(fmus, work, os.path.join(work, "vehicle-fl-current-a", "record"))
+    esc = os.path.join(work, "fmu-check-rr-current-a-gain")
+    cosim(fmus, work, os.path.join(esc, "record"), reference(args.wheeldiag, os.path.join(esc, "record"), work, "cosim"))
     print(f"{passed} passed, {failed} failed")
     sys.exit(1 if failed else 0)
 

@@ -549,9 +549,14 @@ impl Instance {
             }
             Some(Run::Motor(_)) => {}
             Some(Run::Vehicle(v)) => {
-                vehicle_low_inputs(v, vals, t);
+                let changed = vehicle_low_inputs(v, vals, t);
                 if sample {
                     vehicle_step(v, vals, t, debug.then_some(&mut events));
+                } else if changed {
+                    // Between vehicle samples (a master stepping finer than the vehicle
+                    // rate): the low-level changes are decided and reported now.
+                    let out = *v.diag.apply_high_level(t, std::iter::empty());
+                    vehicle_outputs(&out, vals, t, debug.then_some(&mut events));
                 }
             }
             None => {}
@@ -597,7 +602,17 @@ fn motor_step(m: &mut MotorRun, vals: &mut [f64], t: f64, log: Option<&mut Vec<S
         vd: get(vals, MOTOR_IN + 4),
         vq: get(vals, MOTOR_IN + 5),
     };
-    m.low.set_tolerable(get(vals, MOTOR_DEGRADED) == 0.0);
+    let degraded = get(vals, MOTOR_DEGRADED) != 0.0;
+    m.low.set_tolerable(!degraded);
+    if degraded {
+        // Table 6: an event in progress when the high level confirms the degradation goes on
+        // as intolerable until it clears.
+        if let Some(st) = vals.get_mut(MOTOR_FAULT..MOTOR_FAULT + 3) {
+            for x in st.iter_mut().filter(|x| **x == 1.0) {
+                *x = 2.0;
+            }
+        }
+    }
     let out = m.low.step(&s);
     let outputs = [
         out.r[0],
@@ -647,7 +662,8 @@ fn event_message(t: f64, what: &str, tolerable: bool, began: bool) -> String {
 
 /// Takes in the low-level inputs: each change since the previous step is an event change of
 /// that wheel's low level at `t`, integrated by Table 6 (ends before begins).
-fn vehicle_low_inputs(v: &mut VehicleRun, vals: &[f64], t: f64) {
+fn vehicle_low_inputs(v: &mut VehicleRun, vals: &[f64], t: f64) -> bool {
+    let mut any = false;
     for (w, wheel) in Wheel::ALL.iter().enumerate() {
         let motor = MotorId::Wheel(*wheel);
         let mut now = [false; SLOTS];
@@ -696,7 +712,9 @@ fn vehicle_low_inputs(v: &mut VehicleRun, vals: &[f64], t: f64) {
         }
         *prev = now;
         v.diag.integrate_low_level(motor, t, &changes);
+        any = true;
     }
+    any
 }
 
 fn fault_index(f: DiagnosedFault) -> usize {
@@ -709,20 +727,13 @@ fn fault_index(f: DiagnosedFault) -> usize {
     }
 }
 
-fn vehicle_step(v: &mut VehicleRun, vals: &mut [f64], t: f64, log: Option<&mut Vec<String>>) {
-    let g = |i: usize| get(vals, VEHICLE_IN + i);
-    let s = VehicleSample {
-        t,
-        ax: g(0),
-        ay: g(1),
-        yaw_rate: g(2),
-        vx: g(3),
-        vx_gps: g(4),
-        steer: g(5),
-        omega: [g(6), g(7), g(8), g(9)],
-        torque_cmd: [g(10), g(11), g(12), g(13)],
-    };
-    let out = *v.diag.step_vehicle(&s);
+/// The status and flag outputs of an integrated step's changes.
+fn vehicle_outputs(
+    out: &wheeldiag_core::integrated::DiagnoserOutput,
+    vals: &mut [f64],
+    t: f64,
+    log: Option<&mut Vec<String>>,
+) {
     let mut log = log;
     for c in out.changes.iter() {
         let (e, began) = match c {
@@ -747,6 +758,23 @@ fn vehicle_step(v: &mut VehicleRun, vals: &mut [f64], t: f64, log: Option<&mut V
     for (w, f) in out.high_level_flags.iter().enumerate() {
         put(vals, VEHICLE_FLAG + w, f64::from(u8::from(*f)));
     }
+}
+
+fn vehicle_step(v: &mut VehicleRun, vals: &mut [f64], t: f64, log: Option<&mut Vec<String>>) {
+    let g = |i: usize| get(vals, VEHICLE_IN + i);
+    let s = VehicleSample {
+        t,
+        ax: g(0),
+        ay: g(1),
+        yaw_rate: g(2),
+        vx: g(3),
+        vx_gps: g(4),
+        steer: g(5),
+        omega: [g(6), g(7), g(8), g(9)],
+        torque_cmd: [g(10), g(11), g(12), g(13)],
+    };
+    let out = *v.diag.step_vehicle(&s);
+    vehicle_outputs(&out, vals, t, log);
     if let Some(h) = v.diag.high_level() {
         let o = h.output();
         if let Some(dst) = vals.get_mut(VEHICLE_R..VEHICLE_R + 12) {

@@ -193,7 +193,7 @@ impl Layout {
             VarType::Bool,
             Causality::Input,
             None,
-            "the vehicle unit's flag.W of this drive (high level confirms a torque deviation): events beginning while true are intolerable",
+            "the vehicle unit's flag.W of this drive (the high level confirms a torque deviation): while true, events are intolerable (2), and an event in progress stays so until it clears (Table 6)",
         ));
         v.push(output(
             "r13",
