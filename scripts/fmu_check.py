@@ -147,7 +147,9 @@ def reference(wheeldiag, rec, work, name):
 
 
 def motor_run(fmu, log, stop, dt):
-    inp = log[["time"] + MOTOR_IN]
+    inp = np.zeros(len(log), dtype=[(n, np.float64) for n in ["time"] + MOTOR_IN] + [("degraded", np.bool_)])
+    for n in ["time"] + MOTOR_IN:
+        inp[n] = log[n]
     outputs = [f"fault.{s}" for s in SLOTS] + ["r13", "r14", "L1", "L2"]
     return simulate_fmu(
         fmu, start_time=0.0, stop_time=stop, output_interval=dt, input=inp, output=outputs
