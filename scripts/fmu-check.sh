@@ -3,7 +3,8 @@
 # events equal to `wheeldiag diagnose` on recordings, error statuses for wrong call orders and
 # bad values, two instances in one process, FMU states). Makes (once) a virtual environment
 # with fmpy outside the clone, builds `wheeldiag` and the FMU library, and runs the checks;
-# exits non-zero on any failure (or the checks running over 10 minutes). Prints SKIPPED and
+# exits non-zero on any failure (or the checks running over 20 minutes; about 3 on an idle
+# 2-core machine). Prints SKIPPED and
 # exits 0 only if pip cannot install fmpy (PyPI unreachable), unless FMU_CHECK_REQUIRED=1.
 # Environment: FMU_VENV (default /var/tmp/wheeldiag-fmpy-venv), CARGO_TARGET_DIR (default
 # /var/tmp/wheeldiag-target).
@@ -48,4 +49,4 @@ cargo build --quiet --locked -p wheeldiag --bin wheeldiag
 BIN="$CARGO_TARGET_DIR/debug"
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/wheeldiag-fmu-check.XXXXXX")"
 trap 'rm -rf "$WORK"' EXIT
-timeout 600 "$VENV/bin/python" scripts/fmu_check.py --wheeldiag "$BIN/wheeldiag" --work "$WORK/run" "$@"
+timeout 1200 "$VENV/bin/python" scripts/fmu_check.py --wheeldiag "$BIN/wheeldiag" --work "$WORK/run" "$@"

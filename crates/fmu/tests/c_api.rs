@@ -337,10 +337,10 @@ fn fmi3_vehicle_unit_logs_errors_and_steps_with_its_low_level_inputs() {
             name.as_ptr(),
             token.as_ptr(),
             path.as_ptr(),
-            false,
-            true,
-            false,
-            false,
+            0,
+            1,
+            0,
+            0,
             std::ptr::null(),
             0,
             std::ptr::null_mut(),
@@ -360,7 +360,7 @@ fn fmi3_vehicle_unit_logs_errors_and_steps_with_its_low_level_inputs() {
         }
         assert_eq!(fmi3::fmi3Reset(c), OK);
         assert_eq!(
-            fmi3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0),
+            fmi3::fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0),
             OK
         );
         assert_eq!(fmi3::fmi3ExitInitializationMode(c), OK);
@@ -383,12 +383,12 @@ fn fmi3_vehicle_unit_logs_errors_and_steps_with_its_low_level_inputs() {
             );
             let on: i32 = i32::from((50..120).contains(&k));
             assert_eq!(fmi3::fmi3SetInt32(c, &low, 1, &on, 1), OK);
-            let (mut e, mut term, mut early, mut last) = (true, true, true, 0.0);
+            let (mut e, mut term, mut early, mut last) = (7u8, 7u8, 7u8, 0.0);
             assert_eq!(
-                fmi3::fmi3DoStep(c, t, 1e-3, true, &mut e, &mut term, &mut early, &mut last),
+                fmi3::fmi3DoStep(c, t, 1e-3, 1, &mut e, &mut term, &mut early, &mut last),
                 OK
             );
-            assert!(!e && !term && !early);
+            assert_eq!((e, term, early), (0, 0, 0));
             assert!((last - (t + 1e-3)).abs() < 1e-12);
             let mut s: i32 = -1;
             assert_eq!(fmi3::fmi3GetInt32(c, &fault, 1, &mut s, 1), OK);
@@ -407,8 +407,8 @@ fn fmi3_vehicle_unit_logs_errors_and_steps_with_its_low_level_inputs() {
             name.as_ptr(),
             token.as_ptr(),
             path.as_ptr(),
-            false,
-            false,
+            0,
+            0,
             std::ptr::null_mut(),
             Some(log3),
         );

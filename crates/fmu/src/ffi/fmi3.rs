@@ -19,6 +19,10 @@ use crate::layout::VarType;
 use std::ffi::{CString, c_char, c_double, c_int, c_void};
 use std::path::PathBuf;
 
+/// `fmi3Boolean`, C's `bool`: one byte, read as a byte (a Rust `bool` must be 0 or 1, which
+/// the caller's memory need not be), nonzero true.
+type Fmi3Boolean = u8;
+
 type LogMessage = unsafe extern "C" fn(
     instance_environment: *mut c_void,
     status: c_int,
@@ -54,14 +58,14 @@ pub extern "C" fn fmi3GetVersion() -> *const c_char {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3SetDebugLogging(
     c: *mut c_void,
-    logging_on: bool,
+    logging_on: Fmi3Boolean,
     _n_categories: usize,
     _categories: *const *const c_char,
 ) -> c_int {
     // SAFETY: module contract (an instance pointer of this library).
     unsafe {
         call(c, |i| {
-            i.set_debug_logging(logging_on);
+            i.set_debug_logging(logging_on != 0);
             Ok(())
         })
     }
@@ -78,8 +82,8 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
     _instance_name: *const c_char,
     _token: *const c_char,
     _resource_path: *const c_char,
-    _visible: bool,
-    _logging_on: bool,
+    _visible: Fmi3Boolean,
+    _logging_on: Fmi3Boolean,
     env: *mut c_void,
     log_message: Option<LogMessage>,
 ) -> *mut c_void {
@@ -98,10 +102,10 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instance_name: *const c_char,
     token: *const c_char,
     resource_path: *const c_char,
-    _visible: bool,
-    logging_on: bool,
-    event_mode_used: bool,
-    _early_return_allowed: bool,
+    _visible: Fmi3Boolean,
+    logging_on: Fmi3Boolean,
+    event_mode_used: Fmi3Boolean,
+    _early_return_allowed: Fmi3Boolean,
     _required_intermediate_variables: *const u32,
     _n_required_intermediate_variables: usize,
     env: *mut c_void,
@@ -115,7 +119,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
         let token = unsafe { string(token) }.unwrap_or_default();
         // SAFETY: as above.
         let resources = unsafe { string(resource_path) }.map(PathBuf::from);
-        if event_mode_used {
+        if event_mode_used != 0 {
             log_refusal(
                 log_message,
                 env,
@@ -129,7 +133,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             Some(f) => Box::new(CallbackLogger { f, env }),
             None => Box::new(NoLogger),
         };
-        match new_instance(&name, &token, resources, logger, logging_on) {
+        match new_instance(&name, &token, resources, logger, logging_on != 0) {
             Ok(i) => into_handle(i),
             Err((logger, msg)) => {
                 logger.log(
@@ -149,8 +153,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     _instance_name: *const c_char,
     _token: *const c_char,
     _resource_path: *const c_char,
-    _visible: bool,
-    _logging_on: bool,
+    _visible: Fmi3Boolean,
+    _logging_on: Fmi3Boolean,
     env: *mut c_void,
     log_message: Option<LogMessage>,
     _clock_update: *mut c_void,
@@ -178,10 +182,10 @@ pub unsafe extern "C" fn fmi3FreeInstance(c: *mut c_void) {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn fmi3EnterInitializationMode(
     c: *mut c_void,
-    _tolerance_defined: bool,
+    _tolerance_defined: Fmi3Boolean,
     _tolerance: c_double,
     start_time: c_double,
-    _stop_time_defined: bool,
+    _stop_time_defined: Fmi3Boolean,
     _stop_time: c_double,
 ) -> c_int {
     // SAFETY: module contract.
@@ -263,10 +267,10 @@ macro_rules! setter {
 
 getter!(fmi3GetFloat64, c_double, VarType::Float64);
 getter!(fmi3GetInt32, i32, VarType::Int32);
-getter!(fmi3GetBoolean, bool, VarType::Bool);
+getter!(fmi3GetBoolean, Fmi3Boolean, VarType::Bool);
 setter!(fmi3SetFloat64, c_double, VarType::Float64);
 setter!(fmi3SetInt32, i32, VarType::Int32);
-setter!(fmi3SetBoolean, bool, VarType::Bool);
+setter!(fmi3SetBoolean, Fmi3Boolean, VarType::Bool);
 
 /// A type the units have no variables of: only an empty request succeeds.
 fn none_of_type(i: &mut Instance, f: &str, nvr: usize) -> CallResult {
@@ -312,7 +316,7 @@ no_type! {
     fmi3GetUInt64(_v: *mut u64, _n: usize);
     fmi3GetString(_v: *mut *const c_char, _n: usize);
     fmi3GetBinary(_sizes: *mut usize, _v: *mut *const u8, _n: usize);
-    fmi3GetClock(_v: *mut bool);
+    fmi3GetClock(_v: *mut Fmi3Boolean);
     fmi3SetFloat32(_v: *const f32, _n: usize);
     fmi3SetInt8(_v: *const i8, _n: usize);
     fmi3SetUInt8(_v: *const u8, _n: usize);
@@ -323,7 +327,7 @@ no_type! {
     fmi3SetUInt64(_v: *const u64, _n: usize);
     fmi3SetString(_v: *const *const c_char, _n: usize);
     fmi3SetBinary(_sizes: *const usize, _v: *const *const u8, _n: usize);
-    fmi3SetClock(_v: *const bool);
+    fmi3SetClock(_v: *const Fmi3Boolean);
     fmi3GetIntervalDecimal(_intervals: *mut c_double, _qualifiers: *mut c_int);
     fmi3GetIntervalFraction(_counters: *mut u64, _resolutions: *mut u64, _qualifiers: *mut c_int);
     fmi3GetShiftDecimal(_shifts: *mut c_double);
@@ -425,9 +429,9 @@ unsupported! {
     fmi3EnterConfigurationMode() "no structural parameters";
     fmi3ExitConfigurationMode() "no structural parameters";
     fmi3EvaluateDiscreteStates() "providesEvaluateDiscreteStates = false";
-    fmi3UpdateDiscreteStates(_a: *mut bool, _b: *mut bool, _x: *mut bool, _d: *mut bool, _e: *mut bool, _f: *mut c_double) "hasEventMode = false";
+    fmi3UpdateDiscreteStates(_a: *mut Fmi3Boolean, _b: *mut Fmi3Boolean, _x: *mut Fmi3Boolean, _d: *mut Fmi3Boolean, _e: *mut Fmi3Boolean, _f: *mut c_double) "hasEventMode = false";
     fmi3EnterContinuousTimeMode() "Co-Simulation only";
-    fmi3CompletedIntegratorStep(_a: bool, _b: *mut bool, _x: *mut bool) "Co-Simulation only";
+    fmi3CompletedIntegratorStep(_a: Fmi3Boolean, _b: *mut Fmi3Boolean, _x: *mut Fmi3Boolean) "Co-Simulation only";
     fmi3SetTime(_t: c_double) "Co-Simulation only";
     fmi3SetContinuousStates(_x: *const c_double, _n: usize) "Co-Simulation only";
     fmi3GetContinuousStateDerivatives(_x: *mut c_double, _n: usize) "Co-Simulation only";
@@ -452,10 +456,10 @@ pub unsafe extern "C" fn fmi3DoStep(
     c: *mut c_void,
     current_communication_point: c_double,
     communication_step_size: c_double,
-    _no_set_fmu_state_prior_to_current_point: bool,
-    event_handling_needed: *mut bool,
-    terminate_simulation: *mut bool,
-    early_return: *mut bool,
+    _no_set_fmu_state_prior_to_current_point: Fmi3Boolean,
+    event_handling_needed: *mut Fmi3Boolean,
+    terminate_simulation: *mut Fmi3Boolean,
+    early_return: *mut Fmi3Boolean,
     last_successful_time: *mut c_double,
 ) -> c_int {
     // SAFETY: module contract; the out pointers are null or writable.
@@ -466,14 +470,10 @@ pub unsafe extern "C" fn fmi3DoStep(
                 current_communication_point,
                 communication_step_size,
             );
-            if let Some(x) = event_handling_needed.as_mut() {
-                *x = false;
-            }
-            if let Some(x) = terminate_simulation.as_mut() {
-                *x = false;
-            }
-            if let Some(x) = early_return.as_mut() {
-                *x = false;
+            for p in [event_handling_needed, terminate_simulation, early_return] {
+                if let Some(x) = p.as_mut() {
+                    *x = 0;
+                }
             }
             if let Some(x) = last_successful_time.as_mut() {
                 *x = i.time();

@@ -268,12 +268,13 @@ impl Value for c_int {
     }
 }
 
-impl Value for bool {
+/// FMI 3.0 `Boolean` (a byte: nonzero true).
+impl Value for u8 {
     fn to_f64(self) -> f64 {
-        f64::from(u8::from(self))
+        f64::from(u8::from(self != 0))
     }
     fn from_f64(x: f64) -> Self {
-        x != 0.0
+        u8::from(x != 0.0)
     }
 }
 
