@@ -68,6 +68,10 @@ fn smooth_pinball(e: f64, q: f64, d: f64) -> (f64, f64, f64) {
 
 /// Solves `a x = b` for a symmetric positive definite `a` (Cholesky, with a small ridge);
 /// `None` if it is not.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "index loops are the clearest form of a small dense factorisation"
+)]
 fn solve_spd<const K: usize>(mut a: [[f64; K]; K], b: [f64; K]) -> Option<[f64; K]> {
     let tr: f64 = (0..K).map(|i| a[i][i].abs()).sum::<f64>() / K as f64;
     for (i, row) in a.iter_mut().enumerate() {
@@ -81,7 +85,7 @@ fn solve_spd<const K: usize>(mut a: [[f64; K]; K], b: [f64; K]) -> Option<[f64; 
                 sum -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(sum > 0.0) {
+                if sum <= 0.0 || sum.is_nan() {
                     return None;
                 }
                 l[i][i] = sum.sqrt();
@@ -111,6 +115,10 @@ fn solve_spd<const K: usize>(mut a: [[f64; K]; K], b: [f64; K]) -> Option<[f64; 
 
 /// Fits the `q`-quantile shape of `s` with the coefficients in `allowed` (others 0), starting
 /// from `start` (e.g. the default threshold's coefficients). `None` if there are no samples.
+#[allow(
+    clippy::needless_range_loop,
+    reason = "the coefficient index ties c, g, h and the active set together"
+)]
 pub fn fit_quantile<const K: usize>(
     s: &Samples<K>,
     q: f64,
