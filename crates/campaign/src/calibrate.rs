@@ -14,6 +14,7 @@
 //! longer debounce only adds delay beyond that point.
 
 use crate::exec::Campaign;
+use crate::fit::{Fit, Samples, fit_quantile};
 use crate::sample::plan;
 use crate::{Error, Result};
 use rayon::prelude::*;
@@ -22,7 +23,6 @@ use std::fmt::Write;
 use std::ops::ControlFlow;
 use wheeldiag_core::integrated::{Diagnoser, DiagnoserConfig};
 use wheeldiag_core::residual::COUNT;
-use crate::fit::{Fit, Samples, fit_quantile};
 use wheeldiag_core::threshold::ThresholdConstants;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
 use wheeldiag_session::simulate::SimulateConfig;
@@ -165,11 +165,12 @@ fn probe_run(
     let s = &cfg.scenario;
     let vdt = 1.0 / s.rates.vehicle;
     let mdt = 1.0 / s.rates.motor_control;
-    let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, diagnosis, vdt, mdt)
-        .map_err(|error| Error::Diagnoser {
+    let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, diagnosis, vdt, mdt).map_err(
+        |error| Error::Diagnoser {
             run: p.name.clone(),
             error,
-        })?;
+        },
+    )?;
     let n_of = |t: f64, dt: f64| ((t / dt).round() as usize).max(1);
     let low_n = 4 * n_of(diagnosis.low.debounce.fail_time, mdt);
     let mut probe = Probe {
@@ -301,12 +302,7 @@ pub type Shapes = [Fit<TERMS>; COUNT];
 
 /// Fits every high-level threshold's shape to the `q` quantile of the campaign's fault-free
 /// sustained residuals (over `fail_time`), from `base`'s coefficients.
-pub fn fit_shapes(
-    c: &Campaign,
-    base: &DiagnoserConfig,
-    q: f64,
-    fail_time: f64,
-) -> Result<Shapes> {
+pub fn fit_shapes(c: &Campaign, base: &DiagnoserConfig, q: f64, fail_time: f64) -> Result<Shapes> {
     let runs: Vec<Vec<Samples<TERMS>>> = (0..c.spec.runs)
         .into_par_iter()
         .map(|i| collect_run(c, i, fail_time))

@@ -187,6 +187,12 @@ pub fn motor_params(s: &MotorSetup) -> Vec<Param> {
             c.dead_time_start_tc,
         ),
         real(
+            "lowlevel.inverter.min_current",
+            Unit::ONE,
+            "the voltage-error fit takes samples above this current, fraction of i_max",
+            c.learn_min_current,
+        ),
+        real(
             "lowlevel.threshold.c_phi_learned",
             Unit::ONE,
             "relative uncertainty of the learnt flux linkage (plus angle offset, rad)",
@@ -437,7 +443,7 @@ pub fn vehicle_params(s: &VehicleSetup) -> Vec<Param> {
             value,
         ));
     }
-    let settings: [(&str, Unit, &str, f64); 32] = [
+    let settings: [(&str, Unit, &str, f64); 34] = [
         (
             "filter.tc",
             Unit::S,
@@ -542,6 +548,18 @@ pub fn vehicle_params(s: &VehicleSetup) -> Vec<Param> {
             r.radius.hold_time,
         ),
         (
+            "radius.prior",
+            Unit::ONE,
+            "calibration phase: prior slip-offset uncertainty of an uncalibrated car (0: calibrated)",
+            r.radius.prior,
+        ),
+        (
+            "radius.calibration_time",
+            Unit::S,
+            "calibration phase: informative time of the running mean",
+            r.radius.calibration_time,
+        ),
+        (
             "mass.tc",
             Unit::S,
             "online vehicle mass: forgetting time constant (0: fixed mass)",
@@ -643,7 +661,7 @@ pub fn vehicle_params(s: &VehicleSetup) -> Vec<Param> {
         let n = j + 1;
         let (ru, iu) = residual_units(j);
         let per_input = ru.over(iu);
-        let fields: [(&str, Unit, &str, f64); 7] = [
+        let fields: [(&str, Unit, &str, f64); 11] = [
             ("c0", ru, "constant part", t.c0),
             ("c1", per_input, "static gain on the exciting input", t.c1),
             ("c2", per_input, "dynamic gain T1/T2", t.c2),
@@ -664,6 +682,30 @@ pub fn vehicle_params(s: &VehicleSetup) -> Vec<Param> {
                 ru.over(Unit::RAD_PER_S),
                 "gain on the smoothed kinematic yaw rate v_x delta / l",
                 t.cy,
+            ),
+            (
+                "ca",
+                ru.over(Unit::M_PER_S2),
+                "gain on the smoothed kinematic lateral acceleration",
+                t.ca,
+            ),
+            (
+                "cyd",
+                ru.over(Unit::RAD_PER_S),
+                "gain on the dynamic part of the kinematic yaw rate",
+                t.cyd,
+            ),
+            (
+                "cx",
+                ru.over(Unit::M_PER_S2),
+                "gain on the smoothed commanded acceleration",
+                t.cx,
+            ),
+            (
+                "cxd",
+                ru.over(Unit::M_PER_S2),
+                "gain on the dynamic part of the commanded acceleration",
+                t.cxd,
             ),
             ("fixed", ru, "threshold in fixed mode", t.fixed),
         ];
@@ -846,7 +888,7 @@ mod tests {
             names.dedup();
             assert_eq!(names.len(), n, "duplicate parameter names");
         }
-        assert_eq!(pv.len(), 1 + 25 + 32 + 4 + 12 * 7);
+        assert_eq!(pv.len(), 1 + 25 + 34 + 4 + 12 * 11);
         let _ = UnitKind::Motor;
     }
 
