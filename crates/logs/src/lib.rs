@@ -6,12 +6,18 @@
 //!
 //! - [`open`], [`create`]: a log by its extension ([`Format`]), as a [`RowSource`] or
 //!   [`RowSink`]; every error is a [`LogError`] naming the file;
+//! - [`open_channels`]: the channels a replay needs, by name, the time first (in MDF4 looked
+//!   up across channel groups, each group's time its master);
+//! - `align`: channels at different rates onto one clock, held, never interpolated
+//!   ([`Alignment`] says what was held);
 //! - [`csv`]: CSV with a header row, shortest round-trip numbers;
-//! - [`mf4`]: ASAM MDF 4 (sorted, optionally deflate-compressed data blocks);
+//! - [`mf4`]: ASAM MDF 4 (several channel groups, sorted, optionally deflate-compressed data
+//!   blocks);
 //! - `parquet` (feature `parquet`, on by default): Apache Parquet through the arrow reader and
 //!   writer; without the feature `.parquet` files give [`LogError::Unsupported`];
 //! - `robustness_tests`: damaged files of every format are refused, never a panic.
 
+mod align;
 pub mod csv;
 pub mod mf4;
 #[cfg(feature = "parquet")]
@@ -94,6 +100,17 @@ pub enum LogError {
         /// What the file has.
         present: String,
     },
+    /// A channel the log has but cannot give (it is in several channel groups, it is not a
+    /// number, its channel group cannot be read, ...).
+    #[error("{path}: channel `{channel}`: {reason}")]
+    Channel {
+        /// The file.
+        path: PathBuf,
+        /// The channel asked for.
+        channel: String,
+        /// Why it cannot be read.
+        reason: String,
+    },
     /// This build cannot read or write the format.
     #[error("{path}: the {format} format is not available in this build")]
     Unsupported {
@@ -115,6 +132,44 @@ pub trait RowSource: Send {
     fn rows_hint(&self) -> Option<u64>;
     /// The file being read.
     fn path(&self) -> &Path;
+    /// How channels at different rates were put onto the rows' clock so far (logs that hold
+    /// several rates: multi-group MDF4, CAN); `None` for a log of one rate.
+    fn alignment(&self) -> Option<Alignment> {
+        None
+    }
+}
+
+/// How a log's channels at different rates were put onto one clock, so far
+/// (`docs/extensions/channels.md`, "Channels at different rates").
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Alignment {
+    /// What clocks the rows (a channel group, a CAN message).
+    pub clock: String,
+    /// For each column that held a value between its samples: its name and the rows in which
+    /// it did.
+    pub held: Vec<(String, u64)>,
+    /// Rows with at least one held value.
+    pub held_rows: u64,
+    /// Rows inserted where a sample of the clock was missing (its channels missing there).
+    pub gap_rows: u64,
+}
+
+impl Alignment {
+    /// The state of `aligner`, whose columns are `columns` after the time.
+    pub(crate) fn of(aligner: &align::Aligner, columns: &[String], clock: &str) -> Self {
+        Alignment {
+            clock: clock.to_string(),
+            held: columns
+                .iter()
+                .skip(1)
+                .zip(aligner.held())
+                .filter(|(_, n)| **n > 0)
+                .map(|(c, n)| (c.clone(), *n))
+                .collect(),
+            held_rows: aligner.held_rows(),
+            gap_rows: aligner.gap_rows(),
+        }
+    }
 }
 
 /// A log being written.
@@ -141,6 +196,88 @@ pub fn open(path: &Path) -> Result<Box<dyn RowSource>, LogError> {
             path: path.to_path_buf(),
             reason: "unknown log format (expected .csv, .parquet or .mf4)".into(),
         }),
+    }
+}
+
+/// Opens the log `path` for reading the channels a replay needs: the time, then `channels`,
+/// by their names in the log; the source's columns are exactly these (the time named `time`).
+/// In CSV and Parquet logs they are columns by name. In MDF4 files each channel is looked up in
+/// every channel group and its time is its group's master (found by its type, whatever its
+/// name); channels of several groups come merged onto the clock of the fastest of them
+/// ([`mf4::Mf4Source::open_channels`]). A channel that is not there is a
+/// [`LogError::MissingChannel`].
+pub fn open_channels(
+    path: &Path,
+    time: &str,
+    channels: &[&str],
+) -> Result<Box<dyn RowSource>, LogError> {
+    if Format::of(path) == Some(Format::Mf4) {
+        return Ok(Box::new(mf4::Mf4Source::open_channels(
+            path, time, channels,
+        )?));
+    }
+    Ok(Box::new(Projected::new(open(path)?, time, channels)?))
+}
+
+/// Some columns of a log, by name, in a given order.
+struct Projected {
+    src: Box<dyn RowSource>,
+    columns: Vec<String>,
+    index: Vec<usize>,
+    raw: Vec<f64>,
+}
+
+impl Projected {
+    fn new(src: Box<dyn RowSource>, time: &str, channels: &[&str]) -> Result<Self, LogError> {
+        let cols = src.columns();
+        let mut index = Vec::with_capacity(channels.len() + 1);
+        for name in std::iter::once(&time).chain(channels) {
+            let Some(i) = cols.iter().position(|c| c == name) else {
+                return Err(LogError::MissingChannel {
+                    path: src.path().to_path_buf(),
+                    channel: name.to_string(),
+                    present: cols.join(", "),
+                });
+            };
+            index.push(i);
+        }
+        let raw = vec![f64::NAN; cols.len()];
+        let columns = std::iter::once(&time)
+            .chain(channels)
+            .map(|c| c.to_string())
+            .collect();
+        Ok(Projected {
+            src,
+            columns,
+            index,
+            raw,
+        })
+    }
+}
+
+impl RowSource for Projected {
+    fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    fn next_row(&mut self, row: &mut [f64]) -> Result<bool, LogError> {
+        if !self.src.next_row(&mut self.raw)? {
+            return Ok(false);
+        }
+        let mut slots = row.iter_mut();
+        for (slot, &i) in slots.by_ref().zip(&self.index) {
+            *slot = self.raw.get(i).copied().unwrap_or(f64::NAN);
+        }
+        slots.for_each(|s| *s = f64::NAN);
+        Ok(true)
+    }
+
+    fn rows_hint(&self) -> Option<u64> {
+        self.src.rows_hint()
+    }
+
+    fn path(&self) -> &Path {
+        self.src.path()
     }
 }
 

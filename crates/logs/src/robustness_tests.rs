@@ -139,6 +139,41 @@ fn seeds() -> Vec<(Format, Vec<u8>)> {
     out
 }
 
+fn open_mf4_groups(b: &[u8]) -> Opened<'_> {
+    Ok(Box::new(Mf4Source::from_reader_channels(
+        Cursor::new(b),
+        Path::new("bad.mf4"),
+        "t",
+        &["ax", "vx_gps", "gear", "temp"],
+    )?))
+}
+
+/// Multi-group MDF4 files of asammdf (three channel groups at 1 kHz, 10 Hz and 100 Hz, masters
+/// named `time`, versions 4.00, 4.10 transposed-deflate and 4.20 deflate), read across groups.
+fn group_seeds() -> Vec<(Format, Vec<u8>)> {
+    [
+        &include_bytes!("../tests/fixtures/asammdf_groups_v400.mf4")[..],
+        &include_bytes!("../tests/fixtures/asammdf_groups_v410_c2.mf4")[..],
+        &include_bytes!("../tests/fixtures/asammdf_groups_v420_c1.mf4")[..],
+    ]
+    .into_iter()
+    .map(|b| {
+        (
+            Format {
+                name: "mf4",
+                open: open_mf4_groups,
+            },
+            b.to_vec(),
+        )
+    })
+    .collect()
+}
+
+/// Every seed, the multi-group files included.
+fn damage_seeds() -> Vec<(Format, Vec<u8>)> {
+    seeds().into_iter().chain(group_seeds()).collect()
+}
+
 /// What reading a variant gave.
 #[derive(Debug, PartialEq)]
 enum Outcome {
@@ -226,11 +261,19 @@ fn the_valid_seeds_read_back_whole_with_their_missing_samples() {
             format.name
         );
     }
+    // 200 rows at 1 kHz; a channel is missing in every row before the first GPS sample and
+    // where `ax` is invalid.
+    for (format, bytes) in group_seeds() {
+        assert!(
+            matches!(drain(&format, &bytes, "mf4 groups"), Outcome::Read(200, n) if n > 20),
+            "multi-group seed"
+        );
+    }
 }
 
 #[test]
 fn truncated_logs_are_refused_or_read_as_a_prefix() {
-    for (format, bytes) in seeds() {
+    for (format, bytes) in damage_seeds() {
         let len = bytes.len();
         // Every 1/64th of the file, and each of the last 16 bytes (the footer of Parquet, the
         // last record of CSV and MDF4).
@@ -261,7 +304,7 @@ fn truncated_logs_are_refused_or_read_as_a_prefix() {
 #[test]
 fn bit_flipped_logs_are_refused_or_read_with_numbers_or_missing_samples() {
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-    for (format, bytes) in seeds() {
+    for (format, bytes) in damage_seeds() {
         let (mut refused, mut read) = (0, 0);
         for k in 0..150 {
             let mut b = bytes.clone();
@@ -289,7 +332,7 @@ fn bit_flipped_logs_are_refused_or_read_with_numbers_or_missing_samples() {
 #[test]
 fn garbage_is_refused_or_read_without_breaking_the_contract() {
     let mut rng = Rng(7);
-    for (format, bytes) in seeds() {
+    for (format, bytes) in damage_seeds() {
         let mut refused = 0;
         for k in 0..40 {
             let len = [0, 1, 7, 8, 64, 300, 4096][k % 7];

@@ -65,6 +65,14 @@ pub(super) enum Conversion {
         values: Vec<f64>,
         default: f64,
     },
+    /// Types 7, 8 and 11 (value-to-text, value-range-to-text, bit-field text): the texts name
+    /// the raw values of an enum, which read as their numeric codes. A raw value that is not
+    /// among a value-to-text table's `keys` goes through its default conversion `fallback` if
+    /// it has one (a `##CC` as the table's default).
+    Codes {
+        keys: Vec<f64>,
+        fallback: Option<Box<Conversion>>,
+    },
 }
 
 impl Conversion {
@@ -132,6 +140,10 @@ impl Conversion {
                 .zip(values)
                 .find(|((lo, hi), _)| **lo <= x && (x < **hi || (int && x <= **hi)))
                 .map_or(*default, |(_, v)| *v),
+            Conversion::Codes { keys, fallback } => match fallback {
+                Some(f) if !keys.contains(&x) => f.apply(x, int),
+                _ => x,
+            },
         }
     }
 }
@@ -406,6 +418,21 @@ mod tests {
         assert_eq!(r.apply(0.5, false), 5.0);
         assert_eq!(r.apply(1.0, false), 9.0);
         assert_eq!(r.apply(1.0, true), 5.0);
+        // Enum codes: the raw value, or the default conversion outside the table.
+        let e = Conversion::Codes {
+            keys: vec![0.0, 1.0, 2.0],
+            fallback: Some(Box::new(Conversion::Linear {
+                offset: 0.0,
+                factor: 10.0,
+            })),
+        };
+        assert_eq!(e.apply(2.0, true), 2.0);
+        assert_eq!(e.apply(5.0, true), 50.0);
+        let e = Conversion::Codes {
+            keys: vec![],
+            fallback: None,
+        };
+        assert_eq!(e.apply(7.0, true), 7.0);
         assert!(Conversion::from_cc(3, &[]).is_none());
         assert!(Conversion::from_cc(7, &[1.0]).is_none());
     }

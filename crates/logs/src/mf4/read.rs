@@ -1,125 +1,496 @@
-//! Reading an MDF4 file as a row stream: the identification block, the header block's data
-//! group list, the one channel group holding the log's records (sorted; a record id is skipped
-//! and checked), its numeric channels (names from `##TX`), then the records, decoded straight
-//! from a buffer refilled block by block.
+//! Reading an MDF4 file as a row stream. The file's channel groups are catalogued
+//! ([`super::catalog`]); a log is then either one channel group's records as they are, or
+//! channels of several groups, each group read in time order by its own master, merged onto
+//! the clock of the fastest of them by [`crate::align`] (held, never interpolated).
+//!
+//! - [`Mf4Source::open`]: every channel. A file with one channel group with records reads as
+//!   that group (all its numeric channels in file order, master included, under their own
+//!   names); a file with several gives the fastest group's master first, then every other
+//!   numeric channel of every group (a name already taken is skipped).
+//! - [`Mf4Source::open_channels`]: the channels a replay needs, looked up by name across all
+//!   groups (`docs/extensions/channels.md`, "MDF4 as loggers write it").
 
-use super::blocks::{Block, Blocks, Fault, ID_LEN, Visited, bad};
-use super::data::DataStream;
-use super::decode::{Conversion, Decoder, Raw, raw_layout};
-use crate::{LogError, RowSource};
+use super::blocks::{Blocks, Fault};
+use super::catalog::{self, Catalog, GroupInfo};
+use super::decode::Decoder;
+use super::group::GroupReader;
+use crate::align::Aligner;
+use crate::{Alignment, LogError, RowSource};
 use std::fs::File;
 use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};
 
-/// Record bytes buffered at a time.
-const CHUNK: usize = 256 << 10;
-/// Largest record accepted (records of real loggers are bytes to kilobytes).
-const RECORD_CAP: u64 = 16 << 20;
-
-/// An MDF4 log being read, one record at a time.
+/// An MDF4 log being read, one row at a time.
 pub struct Mf4Source<R = BufReader<File>> {
     path: PathBuf,
     blocks: Blocks<R>,
-    stream: DataStream,
     columns: Vec<String>,
-    decoders: Vec<Decoder>,
     skipped: Vec<(String, String)>,
-    record_len: usize,
-    record_id: Option<(usize, u64)>,
-    rows: u64,
-    index: u64,
-    buf: Vec<u8>,
-    lo: usize,
-    hi: usize,
+    rows_hint: u64,
+    plan: Plan,
+}
+
+/// How rows are made.
+enum Plan {
+    /// One group's records, decoded by `decoders` (one per column).
+    One {
+        group: GroupReader,
+        decoders: Vec<Decoder>,
+    },
+    /// Several groups merged by time: column 0 is the time, the rest fed by the inputs.
+    Many {
+        inputs: Vec<Input>,
+        aligner: Aligner,
+        clock: String,
+        done: bool,
+    },
+}
+
+/// One group of a merged log.
+struct Input {
+    group: GroupReader,
+    master: Decoder,
+    decoders: Vec<Decoder>,
+    /// Its next record: time and values, read ahead.
+    next: Option<(f64, Vec<f64>)>,
+    last_t: f64,
+}
+
+fn fault_to(path: &Path) -> impl Fn(Fault) -> LogError + '_ {
+    move |f| match f {
+        Fault::Bad(reason) => LogError::Malformed {
+            path: path.to_path_buf(),
+            reason,
+        },
+        Fault::Io(source) => LogError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+    }
+}
+
+fn open_file(path: &Path) -> Result<BufReader<File>, LogError> {
+    let file = File::open(path).map_err(|source| LogError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(BufReader::with_capacity(1 << 16, file))
 }
 
 impl Mf4Source {
-    /// Opens `path` and reads its channel list.
+    /// Opens `path` with every channel.
     pub fn open(path: &Path) -> Result<Self, LogError> {
-        let file = File::open(path).map_err(|source| LogError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_reader(BufReader::with_capacity(1 << 16, file), path)
+        Self::from_reader(open_file(path)?, path)
+    }
+
+    /// Opens `path` with the channels `channels`, by name, after the time (see
+    /// [`Mf4Source::from_reader_channels`]).
+    pub fn open_channels(path: &Path, time: &str, channels: &[&str]) -> Result<Self, LogError> {
+        Self::from_reader_channels(open_file(path)?, path, time, channels)
     }
 }
 
+/// A value that is not a finite number (an infinity of a float channel, a conversion's
+/// division by zero) is no measurement.
+#[inline]
+fn finite(v: f64) -> f64 {
+    if v.is_finite() { v } else { f64::NAN }
+}
+
 impl<R: Read + Seek> Mf4Source<R> {
-    /// Reads the MDF4 file in `reader` (whole file, from offset 0); `path` names it in errors.
+    /// Reads the MDF4 file in `reader` (whole file, from offset 0) with every channel; `path`
+    /// names it in errors.
     pub fn from_reader(reader: R, path: &Path) -> Result<Self, LogError> {
-        let fault = |f: Fault| match f {
-            Fault::Bad(reason) => LogError::Malformed {
-                path: path.to_path_buf(),
-                reason,
-            },
-            Fault::Io(source) => LogError::Io {
-                path: path.to_path_buf(),
-                source,
-            },
-        };
-        let mut blocks = Blocks::new(reader).map_err(fault)?;
-        let layout = layout(&mut blocks).map_err(fault)?;
-        let stream = DataStream::new(&mut blocks, layout.data).map_err(fault)?;
+        let fault = fault_to(path);
+        let mut blocks = Blocks::new(reader).map_err(&fault)?;
+        let cat = catalog::read(&mut blocks).map_err(&fault)?;
+        let with_rows: Vec<&GroupInfo> = cat
+            .groups
+            .iter()
+            .filter(|g| g.layout.rows > 0 && g.unreadable.is_none())
+            .collect();
+        match with_rows.as_slice() {
+            [] => {
+                // No readable group with records: the only group (empty or why it is unreadable).
+                let g = match cat.groups.as_slice() {
+                    [g] => g,
+                    _ => {
+                        let why: Vec<String> = cat
+                            .groups
+                            .iter()
+                            .filter_map(|g| {
+                                g.unreadable.as_ref().map(|w| format!("{}: {w}", g.label()))
+                            })
+                            .collect();
+                        return Err(fault(Fault::Bad(if why.is_empty() {
+                            "no channel group holds records".into()
+                        } else {
+                            format!("no channel group can be read ({})", why.join("; "))
+                        })));
+                    }
+                };
+                if let Some(why) = &g.unreadable {
+                    return Err(fault(Fault::Bad(format!("{}: {why}", g.label()))));
+                }
+                Self::whole_group(blocks, path, g)
+            }
+            [g] => {
+                let g = (*g).clone();
+                Self::whole_group(blocks, path, &g)
+            }
+            _ => {
+                let mut columns: Vec<String> = Vec::new();
+                let mut skipped = Vec::new();
+                for g in &cat.groups {
+                    for c in &g.channels {
+                        if c.is_master {
+                            continue;
+                        }
+                        match (&c.decoder, g.usable()) {
+                            (_, Err(why)) => skipped.push((c.name.clone(), why)),
+                            (Err(why), _) => skipped.push((c.name.clone(), why.clone())),
+                            (Ok(_), Ok(_)) if columns.contains(&c.name) => skipped.push((
+                                c.name.clone(),
+                                format!("{}: a channel of this name is read already", g.label()),
+                            )),
+                            (Ok(_), Ok(_)) => columns.push(c.name.clone()),
+                        }
+                    }
+                }
+                let names: Vec<&str> = columns.iter().map(String::as_str).collect();
+                let mut src = Self::merged(blocks, path, &cat, "", &names)?;
+                src.skipped = skipped;
+                Ok(src)
+            }
+        }
+    }
+
+    /// Reads the MDF4 file in `reader` with the time first, then `channels` (by their names in
+    /// the file): each channel is looked up in every channel group (by its exact name, or by
+    /// the part of it before a `\`, which CANape and INCA use for the source, if that is
+    /// unique), and its time is its group's master, found by its type whatever its name.
+    /// `time` is the name of the time column given back, and of a channel to take as the time
+    /// in a group without a master. Channels of several groups are merged onto the clock of
+    /// the group with the most records among them (`docs/extensions/channels.md`).
+    pub fn from_reader_channels(
+        reader: R,
+        path: &Path,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<Self, LogError> {
+        let fault = fault_to(path);
+        let mut blocks = Blocks::new(reader).map_err(&fault)?;
+        let cat = catalog::read(&mut blocks).map_err(&fault)?;
+        Self::merged(blocks, path, &cat, time, channels)
+    }
+
+    /// One group with all its numeric channels, as they are.
+    fn whole_group(mut blocks: Blocks<R>, path: &Path, g: &GroupInfo) -> Result<Self, LogError> {
+        let group = GroupReader::new(&mut blocks, g).map_err(fault_to(path))?;
+        let mut columns = Vec::new();
+        let mut decoders = Vec::new();
+        let mut skipped = Vec::new();
+        for c in &g.channels {
+            match &c.decoder {
+                Ok(d) => {
+                    columns.push(c.name.clone());
+                    decoders.push(d.clone());
+                }
+                Err(why) => skipped.push((c.name.clone(), why.clone())),
+            }
+        }
         Ok(Mf4Source {
             path: path.to_path_buf(),
             blocks,
-            stream,
-            columns: layout.columns,
-            decoders: layout.decoders,
-            skipped: layout.skipped,
-            record_len: layout.record_len,
-            record_id: layout.record_id,
-            rows: layout.rows,
-            index: 0,
-            buf: Vec::new(),
-            lo: 0,
-            hi: 0,
+            columns,
+            skipped,
+            rows_hint: g.layout.rows,
+            plan: Plan::One { group, decoders },
         })
     }
 
-    /// Channels of the group that are not numbers this reader decodes (strings, byte arrays,
-    /// text conversions, ...), with the reason; they are not among [`RowSource::columns`].
+    /// The time, then `channels`, found across the groups of `cat`.
+    fn merged(
+        mut blocks: Blocks<R>,
+        path: &Path,
+        cat: &Catalog,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<Self, LogError> {
+        let fault = fault_to(path);
+        let channel_error = |channel: &str, reason: String| LogError::Channel {
+            path: path.to_path_buf(),
+            channel: channel.to_string(),
+            reason,
+        };
+        // Each wanted channel: (group index, channel index).
+        let mut found: Vec<(usize, usize)> = Vec::with_capacity(channels.len());
+        for name in channels {
+            let (gi, ci) = find(cat, name).map_err(|e| match e {
+                Lookup::Missing => LogError::MissingChannel {
+                    path: path.to_path_buf(),
+                    channel: name.to_string(),
+                    present: present(cat),
+                },
+                Lookup::Ambiguous(groups) => channel_error(
+                    name,
+                    format!("is in {} (name it by its full name)", groups.join(" and ")),
+                ),
+            })?;
+            found.push((gi, ci));
+        }
+        // The groups involved, in file order, each with its time master.
+        let mut groups: Vec<usize> = found.iter().map(|f| f.0).collect();
+        if groups.is_empty() {
+            // Only the time: the group with the most records.
+            let best = (0..cat.groups.len())
+                .filter(|&i| cat.groups.get(i).is_some_and(|g| g.usable().is_ok()))
+                .max_by_key(|&i| cat.groups.get(i).map_or(0, |g| g.layout.rows));
+            groups.extend(best);
+        }
+        groups.sort_unstable();
+        groups.dedup();
+        let mut masters = Vec::with_capacity(groups.len());
+        for &gi in &groups {
+            let Some(g) = cat.groups.get(gi) else {
+                return Err(fault(Fault::Bad("channel group index".into())));
+            };
+            if let Some(why) = &g.unreadable {
+                let names: Vec<&str> = channels
+                    .iter()
+                    .zip(&found)
+                    .filter(|(_, f)| f.0 == gi)
+                    .map(|(n, _)| *n)
+                    .collect();
+                return Err(channel_error(
+                    names.first().copied().unwrap_or(time),
+                    format!("{}: {why}", g.label()),
+                ));
+            }
+            let master = match &g.master {
+                Ok(m) => *m,
+                // A group without a master may have a channel named as the time.
+                Err(why) => g
+                    .channels
+                    .iter()
+                    .position(|c| c.name == time && c.decoder.is_ok())
+                    .ok_or_else(|| channel_error(time, format!("{}: {why}", g.label())))?,
+            };
+            masters.push(master);
+        }
+        let decoder = |gi: usize, ci: usize| -> Result<Decoder, LogError> {
+            let g = cat.groups.get(gi);
+            let c = g.and_then(|g| g.channels.get(ci));
+            match c.map(|c| &c.decoder) {
+                Some(Ok(d)) => Ok(d.clone()),
+                Some(Err(why)) => Err(channel_error(
+                    c.map_or("", |c| c.name.as_str()),
+                    format!("{}: {why}", g.map(GroupInfo::label).unwrap_or_default()),
+                )),
+                None => Err(fault(Fault::Bad("channel index".into()))),
+            }
+        };
+        let mut columns = Vec::with_capacity(channels.len() + 1);
+        columns.push(time.to_string());
+        columns.extend(channels.iter().map(|c| c.to_string()));
+        if let (&[gi], &[mi]) = (groups.as_slice(), masters.as_slice()) {
+            let Some(g) = cat.groups.get(gi) else {
+                return Err(fault(Fault::Bad("channel group index".into())));
+            };
+            let mut decoders = vec![decoder(gi, mi)?];
+            for &(_, ci) in &found {
+                decoders.push(decoder(gi, ci)?);
+            }
+            let group = GroupReader::new(&mut blocks, g).map_err(&fault)?;
+            if columns.first().is_some_and(String::is_empty) {
+                columns[0] = g
+                    .channels
+                    .get(mi)
+                    .map(|c| c.name.clone())
+                    .unwrap_or_default();
+            }
+            return Ok(Mf4Source {
+                path: path.to_path_buf(),
+                blocks,
+                columns,
+                skipped: Vec::new(),
+                rows_hint: g.layout.rows,
+                plan: Plan::One { group, decoders },
+            });
+        }
+        // Several groups: the clock is the one with the most records (then the most channels
+        // asked for, then the first).
+        let count = |gi: usize| found.iter().filter(|f| f.0 == gi).count();
+        let base = (0..groups.len())
+            .max_by(|&a, &b| {
+                let (ga, gb) = (groups[a], groups[b]);
+                let ra = cat.groups.get(ga).map_or(0, |g| g.layout.rows);
+                let rb = cat.groups.get(gb).map_or(0, |g| g.layout.rows);
+                ra.cmp(&rb).then(count(ga).cmp(&count(gb))).then(b.cmp(&a))
+            })
+            .unwrap_or(0);
+        let mut inputs = Vec::with_capacity(groups.len());
+        let mut cols = Vec::with_capacity(groups.len());
+        for (&gi, &mi) in groups.iter().zip(&masters) {
+            let Some(g) = cat.groups.get(gi) else {
+                return Err(fault(Fault::Bad("channel group index".into())));
+            };
+            let mut decoders = Vec::new();
+            let mut these = Vec::new();
+            for (k, &(fg, ci)) in found.iter().enumerate() {
+                if fg == gi {
+                    decoders.push(decoder(gi, ci)?);
+                    these.push(k);
+                }
+            }
+            cols.push(these);
+            inputs.push(Input {
+                group: GroupReader::new(&mut blocks, g).map_err(&fault)?,
+                master: decoder(gi, mi)?,
+                decoders,
+                next: None,
+                last_t: f64::NEG_INFINITY,
+            });
+        }
+        let base_group = groups.get(base).and_then(|&gi| cat.groups.get(gi));
+        let clock = base_group.map(GroupInfo::label).unwrap_or_default();
+        let rows_hint = base_group.map_or(0, |g| g.layout.rows);
+        if columns.first().is_some_and(String::is_empty) {
+            columns[0] = base_group
+                .and_then(|g| g.master.as_ref().ok().and_then(|&m| g.channels.get(m)))
+                .map(|c| c.name.clone())
+                .unwrap_or_else(|| "t".into());
+        }
+        let aligner = Aligner::new(channels.len(), cols, vec![None; groups.len()], base);
+        let mut src = Mf4Source {
+            path: path.to_path_buf(),
+            blocks,
+            columns,
+            skipped: Vec::new(),
+            rows_hint,
+            plan: Plan::Many {
+                inputs,
+                aligner,
+                clock,
+                done: false,
+            },
+        };
+        src.prime()?;
+        Ok(src)
+    }
+
+    /// Channels of the file that are not numbers this reader decodes (strings, byte arrays,
+    /// VLSD data, text conversions, ...), or that it does not read, with the reason; they are
+    /// not among [`RowSource::columns`].
     pub fn skipped(&self) -> &[(String, String)] {
         &self.skipped
     }
 
-    fn malformed(&self, reason: String) -> LogError {
-        LogError::Malformed {
-            path: self.path.clone(),
-            reason,
+    /// Reads the first record of every input of a merged log.
+    fn prime(&mut self) -> Result<(), LogError> {
+        let Plan::Many { inputs, .. } = &mut self.plan else {
+            return Ok(());
+        };
+        for input in inputs.iter_mut() {
+            input.next = read_input(input, &mut self.blocks).map_err(fault_to(&self.path))?;
         }
+        Ok(())
     }
+}
 
-    /// Makes at least one record available in `buf[lo..hi]`; `false` if the data ends first.
-    fn refill(&mut self) -> Result<bool, LogError> {
-        let need = self.record_len;
-        if self.buf.is_empty() {
-            self.buf = vec![0; CHUNK.max(2 * need)];
-        }
-        self.buf.copy_within(self.lo..self.hi, 0);
-        self.hi -= self.lo;
-        self.lo = 0;
-        while self.hi < need {
-            let dst = self.buf.get_mut(self.hi..).unwrap_or_default();
-            let n = self
-                .stream
-                .read(&mut self.blocks, dst)
-                .map_err(|f| match f {
-                    Fault::Bad(reason) => LogError::Malformed {
-                        path: self.path.clone(),
-                        reason,
-                    },
-                    Fault::Io(source) => LogError::Io {
-                        path: self.path.clone(),
-                        source,
-                    },
-                })?;
-            if n == 0 {
-                return Ok(false);
-            }
-            self.hi += n;
-        }
-        Ok(true)
+/// The next record of `input`: its time and values, checked to go forward.
+fn read_input<R: Read + Seek>(
+    input: &mut Input,
+    blocks: &mut Blocks<R>,
+) -> Result<Option<(f64, Vec<f64>)>, Fault> {
+    let Some((index, rec)) = input.group.next(blocks)? else {
+        return Ok(None);
+    };
+    let t = input.master.decode(rec, index);
+    let mut values = match input.next.take() {
+        Some((_, v)) => v,
+        None => Vec::with_capacity(input.decoders.len()),
+    };
+    values.clear();
+    values.extend(input.decoders.iter().map(|d| finite(d.decode(rec, index))));
+    if !t.is_finite() {
+        return Err(Fault::Bad(format!(
+            "{}: record {}: the master channel has no time",
+            input.group.label(),
+            index + 1
+        )));
+    }
+    if t < input.last_t {
+        return Err(Fault::Bad(format!(
+            "{}: record {}: time goes back from {} s to {t} s",
+            input.group.label(),
+            index + 1,
+            input.last_t
+        )));
+    }
+    input.last_t = t;
+    Ok(Some((t, values)))
+}
+
+/// Why a channel name does not give one channel.
+enum Lookup {
+    Missing,
+    /// The groups holding a channel of that name.
+    Ambiguous(Vec<String>),
+}
+
+/// The (group, channel) of the non-master channel `name`: by its exact name, else by the part
+/// before a `\` (the source CANape and INCA append).
+fn find(cat: &Catalog, name: &str) -> Result<(usize, usize), Lookup> {
+    let matching = |pick: &dyn Fn(&str) -> bool| -> Vec<(usize, usize)> {
+        cat.groups
+            .iter()
+            .enumerate()
+            .flat_map(|(gi, g)| {
+                g.channels
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, c)| !c.is_master && pick(&c.name))
+                    .map(move |(ci, _)| (gi, ci))
+            })
+            .collect()
+    };
+    let mut hits = matching(&|n| n == name);
+    if hits.is_empty() && !name.contains('\\') {
+        hits = matching(&|n| n.split_once('\\').is_some_and(|(short, _)| short == name));
+    }
+    match hits.as_slice() {
+        [] => Err(Lookup::Missing),
+        [one] => Ok(*one),
+        many => Err(Lookup::Ambiguous(
+            many.iter()
+                .filter_map(|&(gi, ci)| {
+                    let g = cat.groups.get(gi)?;
+                    Some(format!("{} as `{}`", g.label(), g.channels.get(ci)?.name))
+                })
+                .collect(),
+        )),
+    }
+}
+
+/// The file's channel names, for a missing-channel message (at most 60).
+fn present(cat: &Catalog) -> String {
+    let names: Vec<&str> = cat
+        .groups
+        .iter()
+        .flat_map(|g| g.channels.iter().filter(|c| !c.is_master))
+        .map(|c| c.name.as_str())
+        .collect();
+    let shown = names
+        .iter()
+        .take(60)
+        .copied()
+        .collect::<Vec<_>>()
+        .join(", ");
+    if names.len() > 60 {
+        format!("{shown}, ... ({} in all)", names.len())
+    } else {
+        shown
     }
 }
 
@@ -129,284 +500,73 @@ impl<R: Read + Seek + Send> RowSource for Mf4Source<R> {
     }
 
     fn next_row(&mut self, row: &mut [f64]) -> Result<bool, LogError> {
-        if self.index >= self.rows {
-            return Ok(false);
-        }
-        if self.hi - self.lo < self.record_len && !self.refill()? {
-            return Err(self.malformed(format!(
-                "data ends after {} of the {} records the channel group announces{}",
-                self.index,
-                self.rows,
-                if self.hi > self.lo {
-                    format!(" (and {} bytes of a partial record)", self.hi - self.lo)
-                } else {
-                    String::new()
+        let fault = fault_to(&self.path);
+        match &mut self.plan {
+            Plan::One { group, decoders } => {
+                let Some((index, rec)) = group.next(&mut self.blocks).map_err(fault)? else {
+                    return Ok(false);
+                };
+                let mut slots = row.iter_mut();
+                for (slot, d) in slots.by_ref().zip(decoders.iter()) {
+                    *slot = finite(d.decode(rec, index));
                 }
-            )));
-        }
-        let rec = self
-            .buf
-            .get(self.lo..self.lo + self.record_len)
-            .unwrap_or_default();
-        if let Some((len, id)) = self.record_id {
-            let got = rec
-                .iter()
-                .take(len)
-                .rev()
-                .fold(0u64, |acc, &b| (acc << 8) | u64::from(b));
-            if got != id {
-                return Err(self.malformed(format!(
-                    "record {}: record id {got}, expected {id} (unsorted data groups are not supported)",
-                    self.index + 1
-                )));
+                slots.for_each(|s| *s = f64::NAN);
+                Ok(true)
             }
+            Plan::Many {
+                inputs,
+                aligner,
+                done,
+                clock,
+            } => loop {
+                let path = &self.path;
+                let clock = &*clock;
+                if aligner.pop(row).map_err(|why| LogError::Malformed {
+                    path: path.clone(),
+                    reason: format!("{clock}: {why}"),
+                })? {
+                    return Ok(true);
+                }
+                if *done {
+                    return Ok(false);
+                }
+                // The input whose next record comes first (the first of equal times).
+                let next = inputs
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, inp)| inp.next.as_ref().map(|n| (i, n.0)))
+                    .fold(None, |best: Option<(usize, f64)>, (i, t)| match best {
+                        Some((_, bt)) if bt <= t => best,
+                        _ => Some((i, t)),
+                    });
+                let Some((i, t)) = next else {
+                    aligner.finish();
+                    *done = true;
+                    continue;
+                };
+                let Some(input) = inputs.get_mut(i) else {
+                    continue;
+                };
+                if let Some((_, values)) = &input.next {
+                    aligner.push(i, t, values);
+                }
+                input.next = read_input(input, &mut self.blocks).map_err(&fault)?;
+            },
         }
-        let mut slots = row.iter_mut();
-        for (slot, d) in slots.by_ref().zip(&self.decoders) {
-            let v = d.decode(rec, self.index);
-            // An infinity (a float channel, a conversion's division by zero) is no measurement.
-            *slot = if v.is_finite() { v } else { f64::NAN };
-        }
-        slots.for_each(|s| *s = f64::NAN);
-        self.lo += self.record_len;
-        self.index += 1;
-        Ok(true)
     }
 
     fn rows_hint(&self) -> Option<u64> {
-        Some(self.rows)
+        Some(self.rows_hint)
     }
 
     fn path(&self) -> &Path {
         &self.path
     }
-}
 
-/// What the metadata says about the log's records.
-struct Layout {
-    columns: Vec<String>,
-    decoders: Vec<Decoder>,
-    skipped: Vec<(String, String)>,
-    record_len: usize,
-    record_id: Option<(usize, u64)>,
-    rows: u64,
-    data: u64,
-}
-
-/// A channel group and the data group holding it.
-struct Group {
-    cg: Block,
-    rec_id_len: u8,
-    data: u64,
-    groups_in_dg: usize,
-}
-
-/// Reads the identification and header blocks and the channel group of the log.
-fn layout<R: Read + Seek>(blocks: &mut Blocks<R>) -> Result<Layout, Fault> {
-    let mut id = [0u8; ID_LEN as usize];
-    blocks.read_at(0, &mut id).map_err(|_| {
-        Fault::Bad(format!(
-            "{} bytes: too short for an MDF file",
-            blocks.file_len
-        ))
-    })?;
-    match id.get(..8) {
-        Some(b"MDF     ") => {}
-        Some(b"UnFinMF ") => {
-            return bad!("unfinalised MDF file (the logger did not close it); finalise it first");
-        }
-        _ => return bad!("not an MDF file (no \"MDF\" identification at offset 0)"),
+    fn alignment(&self) -> Option<Alignment> {
+        let Plan::Many { aligner, clock, .. } = &self.plan else {
+            return None;
+        };
+        Some(Alignment::of(aligner, &self.columns, clock))
     }
-    let version = u16::from_le_bytes([id[28], id[29]]);
-    if !(400..500).contains(&version) {
-        return bad!("MDF version {version}: only MDF 4.x is supported");
-    }
-    let hd = blocks.block(ID_LEN, &[b"##HD"], "header block")?;
-    let group = log_group(blocks, hd.link(0))?;
-    let cg = &group.cg;
-    let f = cg.fields();
-    let record_id = f.u64(0)?;
-    let rows = f.u64(8)?;
-    let cg_flags = f.u16(16)?;
-    let data_bytes = u64::from(f.u32(24)?);
-    let inval_bytes = u64::from(f.u32(28)?);
-    if cg_flags & 1 != 0 {
-        return bad!("the channel group holds variable-length signal data only");
-    }
-    let rec_id_len = u64::from(group.rec_id_len);
-    let record_len = rec_id_len + data_bytes + inval_bytes;
-    if record_len > RECORD_CAP {
-        return bad!("records of {record_len} bytes exceed this reader's limit ({RECORD_CAP})");
-    }
-    if record_len == 0 && rows > 0 {
-        return bad!("{rows} records of 0 bytes");
-    }
-    if group.groups_in_dg > 1 {
-        return bad!(
-            "unsorted data group ({} channel groups share its records): sort the file first (asammdf: MDF(path).save(out))",
-            group.groups_in_dg
-        );
-    }
-    let record_id = match group.rec_id_len {
-        0 => None,
-        1 | 2 | 4 | 8 => Some((usize::from(group.rec_id_len), record_id)),
-        n => return bad!("record id of {n} bytes (1, 2, 4 or 8 allowed)"),
-    };
-    let mut columns = Vec::new();
-    let mut decoders = Vec::new();
-    let mut skipped = Vec::new();
-    let mut visited = Visited::default();
-    let mut at = cg.link(1);
-    let record = Record {
-        id_len: rec_id_len,
-        data_bytes,
-        inval_bytes,
-    };
-    while at != 0 {
-        visited.visit(at, "channel list")?;
-        let cn = blocks.block(at, &[b"##CN"], "channel list")?;
-        at = cn.link(0);
-        let name = blocks.text(cn.link(2), "channel name")?;
-        match channel(blocks, &cn, &record)? {
-            Ok(d) => {
-                columns.push(name);
-                decoders.push(d);
-            }
-            Err(why) => skipped.push((name, why)),
-        }
-    }
-    Ok(Layout {
-        columns,
-        decoders,
-        skipped,
-        // Bounded by RECORD_CAP.
-        record_len: record_len as usize,
-        record_id,
-        rows,
-        data: group.data,
-    })
-}
-
-/// Walks the data groups and picks the channel group of the log: the only one, or the only
-/// one with records.
-fn log_group<R: Read + Seek>(blocks: &mut Blocks<R>, first: u64) -> Result<Group, Fault> {
-    let mut found: Vec<Group> = Vec::new();
-    let mut dgs = Visited::default();
-    let mut at = first;
-    while at != 0 {
-        dgs.visit(at, "data group list")?;
-        let dg = blocks.block(at, &[b"##DG"], "data group list")?;
-        at = dg.link(0);
-        let rec_id_len = dg.fields().u8(0)?;
-        let mut cgs = Visited::default();
-        let mut cg_at = dg.link(1);
-        let mut in_dg = Vec::new();
-        while cg_at != 0 {
-            cgs.visit(cg_at, "channel group list")?;
-            let cg = blocks.block(cg_at, &[b"##CG"], "channel group list")?;
-            cg_at = cg.link(0);
-            in_dg.push(cg);
-        }
-        let n = in_dg.len();
-        found.extend(in_dg.into_iter().map(|cg| Group {
-            cg,
-            rec_id_len,
-            data: dg.link(2),
-            groups_in_dg: n,
-        }));
-    }
-    let with_rows = |g: &Group| g.cg.fields().u64(8).is_ok_and(|r| r > 0);
-    let mut candidates: Vec<usize> = (0..found.len())
-        .filter(|&i| found.get(i).is_some_and(with_rows))
-        .collect();
-    if candidates.is_empty() {
-        candidates = (0..found.len()).collect();
-    }
-    match candidates.as_slice() {
-        [] => bad!("no channel group: the file holds no log"),
-        [i] => Ok(found.swap_remove(*i)),
-        many => bad!(
-            "{} channel groups hold records; wheeldiag reads one log (one channel group) per file",
-            many.len()
-        ),
-    }
-}
-
-/// Sizes of a record's parts.
-struct Record {
-    id_len: u64,
-    data_bytes: u64,
-    inval_bytes: u64,
-}
-
-/// The decoder of channel `cn`, `Ok(Err(why))` if it is not a number this reader decodes.
-fn channel<R: Read + Seek>(
-    blocks: &mut Blocks<R>,
-    cn: &Block,
-    record: &Record,
-) -> Result<Result<Decoder, String>, Fault> {
-    let f = cn.fields();
-    let cn_type = f.u8(0)?;
-    let data_type = f.u8(2)?;
-    let bit_offset = f.u8(3)?;
-    let byte_offset = u64::from(f.u32(4)?);
-    let bit_count = f.u32(8)?;
-    let flags = f.u32(12)?;
-    let inval_pos = u64::from(f.u32(16)?);
-    let at = cn.header.at;
-    if cn.link(1) != 0 {
-        return Ok(Err("composed channel (structure or array)".into()));
-    }
-    let raw = match cn_type {
-        0 | 2 => match raw_layout(data_type, bit_offset, bit_count) {
-            Ok(r) => r,
-            Err(why) => return Ok(Err(why)),
-        },
-        3 | 6 => Raw::Index,
-        1 => return Ok(Err("variable-length signal data".into())),
-        t => return Ok(Err(format!("channel type {t}"))),
-    };
-    let offset = record.id_len + byte_offset;
-    let mut d = Decoder {
-        // Bounded by the record length check below.
-        offset: offset as usize,
-        raw,
-        conversion: Conversion::Identity,
-        invalid: None,
-        all_invalid: flags & 1 != 0,
-    };
-    if raw != Raw::Index && byte_offset + d.width() as u64 > record.data_bytes {
-        return bad!(
-            "channel at {at:#x}: bytes {byte_offset}..{} lie outside the record's {} data bytes",
-            byte_offset + d.width() as u64,
-            record.data_bytes
-        );
-    }
-    if flags & 2 != 0 {
-        if inval_pos / 8 >= record.inval_bytes {
-            return bad!(
-                "channel at {at:#x}: invalidation bit {inval_pos} lies outside the record's {} invalidation bytes",
-                record.inval_bytes
-            );
-        }
-        d.invalid = Some((
-            (record.id_len + record.data_bytes + inval_pos / 8) as usize,
-            1u8 << (inval_pos % 8),
-        ));
-    }
-    let cc_at = cn.link(4);
-    if cc_at != 0 {
-        let cc = blocks.block(cc_at, &[b"##CC"], "channel conversion")?;
-        let f = cc.fields();
-        let cc_type = f.u8(0)?;
-        let val_count = usize::from(f.u16(6)?);
-        let vals = (0..val_count)
-            .map(|i| f.f64(24 + 8 * i))
-            .collect::<Result<Vec<f64>, Fault>>()?;
-        match Conversion::from_cc(cc_type, &vals) {
-            Some(c) => d.conversion = c,
-            None => return Ok(Err(format!("conversion type {cc_type} is not numeric"))),
-        }
-    }
-    Ok(Ok(d))
 }
