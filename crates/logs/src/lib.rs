@@ -18,6 +18,7 @@
 //! - `robustness_tests`: damaged files of every format are refused, never a panic.
 
 mod align;
+pub mod can;
 pub mod csv;
 pub mod mf4;
 #[cfg(feature = "parquet")]
@@ -109,6 +110,17 @@ pub enum LogError {
         /// The channel asked for.
         channel: String,
         /// Why it cannot be read.
+        reason: String,
+    },
+    /// A CAN log and a DBC file that do not fit together (none of the mapped messages in the
+    /// log, frames shorter than their signals, a mapped message that never comes).
+    #[error("{path}: does not match {}: {reason}", dbc.display())]
+    Mismatch {
+        /// The CAN log.
+        path: PathBuf,
+        /// The DBC file.
+        dbc: PathBuf,
+        /// What does not fit, and where.
         reason: String,
     },
     /// This build cannot read or write the format.
@@ -217,6 +229,15 @@ pub fn open_channels(
         )?));
     }
     Ok(Box::new(Projected::new(open(path)?, time, channels)?))
+}
+
+/// The names of the channels in the log `path` (in an MDF4 file, of every channel group,
+/// masters left out), to see what a file holds before choosing channels.
+pub fn channel_names(path: &Path) -> Result<Vec<String>, LogError> {
+    if Format::of(path) == Some(Format::Mf4) {
+        return mf4::Mf4Source::channel_names(path);
+    }
+    Ok(open(path)?.columns().to_vec())
 }
 
 /// Some columns of a log, by name, in a given order.

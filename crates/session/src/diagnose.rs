@@ -168,7 +168,8 @@ impl MotorLane for Lane {
 fn split_lanes(collector: &mut Collector, rec: &Recording, truth: MotorTrace) -> Vec<Lane> {
     rec.motors
         .iter()
-        .map(|(motor, _)| {
+        .map(|m| {
+            let motor = &m.motor;
             let plot = collector
                 .motors
                 .get_mut(motor_slot(*motor))

@@ -120,6 +120,14 @@ pub enum ErrorKind {
     /// A bench recording without its motor log.
     #[error("{}: no motor log (motor_bench.csv, .parquet or .mf4)", .0.display())]
     NoMotorLog(PathBuf),
+    /// A recording's `[can]` table that cannot be used.
+    #[error("{}: {message}", meta.display())]
+    Can {
+        /// The recording's `meta.toml`.
+        meta: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A row of a log that cannot be replayed.
     #[error("{}: row {row}: {problem}", path.display())]
     Row {

@@ -16,8 +16,11 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
-use wheeldiag_logs::{self as log, Format, LogError, RowSource};
-use wheeldiag_sim::scenario::{ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta};
+use wheeldiag_logs::can::CanOptions;
+use wheeldiag_logs::{self as log, Alignment, Format, LogError, RowSource};
+use wheeldiag_sim::scenario::{
+    CanSpec, ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta,
+};
 
 /// A gap longer than this many nominal periods is filled with missing samples.
 const GAP_PERIODS: f64 = 1.5;
@@ -32,9 +35,67 @@ pub struct Recording {
     /// `meta.toml`.
     pub meta: Meta,
     /// The vehicle log (vehicle recordings).
-    pub vehicle: Option<PathBuf>,
-    /// Motor logs: which motor, which file.
-    pub motors: Vec<(MotorId, PathBuf)>,
+    pub vehicle: Option<VehicleLog>,
+    /// The channel map of the vehicle log: `[channels]` (or `[can.channels]` for a CAN log)
+    /// and `--map`.
+    pub vehicle_channels: BTreeMap<String, ChannelSource>,
+    /// Motor logs, in wheel order.
+    pub motors: Vec<MotorLog>,
+}
+
+/// Where a recording's vehicle channels come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VehicleLog {
+    /// A log file: `vehicle.{csv,parquet,mf4}`.
+    File(PathBuf),
+    /// A CAN log decoded with a DBC file (`[can]` in `meta.toml`,
+    /// `docs/extensions/channels.md`).
+    Can {
+        /// The CAN log (`.blf`, `.asc`, candump `.log`).
+        log: PathBuf,
+        /// The DBC file.
+        dbc: PathBuf,
+        /// Bus, message choice.
+        options: CanOptions,
+    },
+}
+
+impl VehicleLog {
+    /// The file the samples are read from.
+    pub fn path(&self) -> &Path {
+        match self {
+            VehicleLog::File(p) | VehicleLog::Can { log: p, .. } => p,
+        }
+    }
+}
+
+/// One motor's log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorLog {
+    /// Which motor.
+    pub motor: MotorId,
+    /// The file: `motor_W.EXT`, or the vehicle's MDF4 file when that holds the motor's channels.
+    pub path: PathBuf,
+    /// The names (channel-map keys) of our motor channels in that file, `t` first: those of
+    /// [`MOTOR_COLUMNS`] in a motor log; `ia_fl`, `ib_fl`, ... in a vehicle file
+    /// ([`combined_motor_keys`]).
+    pub keys: Vec<String>,
+}
+
+/// The channel names of motor `wheel` in a vehicle file that holds the motors too: our motor
+/// channel with the wheel's suffix, as the vehicle log names its wheel channels (`omega_fl`):
+/// `t`, `ia_fl`, `ib_fl`, `theta_fl`, `omega_r_fl`, `vd_fl`, `vq_fl`.
+pub fn combined_motor_keys(wheel: Wheel) -> Vec<String> {
+    MOTOR_COLUMNS
+        .iter()
+        .map(|c| {
+            if *c == "t" {
+                "t".to_string()
+            } else {
+                format!("{c}_{wheel}")
+            }
+        })
+        .collect()
 }
 
 fn find_log(dir: &Path, stem: &str) -> Option<PathBuf> {
@@ -67,7 +128,10 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
         let known = VEHICLE_COLUMNS
             .iter()
             .chain(MOTOR_COLUMNS.iter())
-            .any(|c| *c == ours.trim());
+            .any(|c| *c == ours.trim())
+            || Wheel::ALL
+                .iter()
+                .any(|w| combined_motor_keys(*w).iter().any(|k| k == ours.trim()));
         if !known {
             return Err(bad(MapProblem::UnknownChannel(ours.to_string())).into());
         }
@@ -84,7 +148,8 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
 }
 
 impl Recording {
-    /// Opens the folder `dir`; `map` (from `--map`) overrides `meta.toml`'s `[channels]`.
+    /// Opens the folder `dir`; `map` (from `--map`) overrides `meta.toml`'s `[channels]` (and
+    /// `[can.channels]`).
     pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
         let meta_path = dir.join("meta.toml");
         let text = crate::simulate::read_text(&meta_path)?;
@@ -92,17 +157,55 @@ impl Recording {
             origin: meta_path.display().to_string(),
             error,
         })?;
-        meta.channels.extend(map);
-        let vehicle = find_log(dir, "vehicle");
-        let motors: Vec<(MotorId, PathBuf)> = match meta.kind {
-            ScenarioKind::Vehicle => Wheel::ALL
-                .iter()
-                .filter_map(|w| {
-                    find_log(dir, &format!("motor_{w}")).map(|p| (MotorId::Wheel(*w), p))
-                })
-                .collect(),
-            ScenarioKind::MotorBench => find_log(dir, "motor_bench")
-                .map(|p| (MotorId::Bench, p))
+        meta.channels.extend(map.clone());
+        let (vehicle, vehicle_channels) = match &meta.can {
+            Some(can) => {
+                let (log, options) = can_log(dir, &meta_path, can)?;
+                let mut channels = can.channels.clone();
+                channels.extend(map);
+                let dbc = dir.join(&can.dbc);
+                (Some(VehicleLog::Can { log, dbc, options }), channels)
+            }
+            None => (
+                find_log(dir, "vehicle").map(VehicleLog::File),
+                meta.channels.clone(),
+            ),
+        };
+        let motor_log = |motor: MotorId, stem: String| {
+            find_log(dir, &stem).map(|path| MotorLog {
+                motor,
+                path,
+                keys: MOTOR_COLUMNS.iter().map(|c| c.to_string()).collect(),
+            })
+        };
+        let motors: Vec<MotorLog> = match meta.kind {
+            ScenarioKind::Vehicle => {
+                // A motor without its own log may be in the vehicle's MDF4 file.
+                let combined = match &vehicle {
+                    Some(VehicleLog::File(p)) if Format::of(p) == Some(Format::Mf4) => {
+                        Some((p.clone(), log::channel_names(p)?))
+                    }
+                    _ => None,
+                };
+                Wheel::ALL
+                    .iter()
+                    .filter_map(|w| {
+                        let id = MotorId::Wheel(*w);
+                        motor_log(id, format!("motor_{w}")).or_else(|| {
+                            let (path, names) = combined.as_ref()?;
+                            let keys = combined_motor_keys(*w);
+                            let ia = keys.get(1)?;
+                            let name = meta.channels.get(ia).map_or(ia.as_str(), |c| &c.name);
+                            names.iter().any(|n| n == name).then(|| MotorLog {
+                                motor: id,
+                                path: path.clone(),
+                                keys,
+                            })
+                        })
+                    })
+                    .collect()
+            }
+            ScenarioKind::MotorBench => motor_log(MotorId::Bench, "motor_bench".into())
                 .into_iter()
                 .collect(),
         };
@@ -119,9 +222,67 @@ impl Recording {
             dir: dir.to_path_buf(),
             meta,
             vehicle,
+            vehicle_channels,
             motors,
         })
     }
+}
+
+/// The CAN log of `[can]`: the one named, or the folder's only `.blf`, `.asc` or `.log` file.
+fn can_log(dir: &Path, meta_path: &Path, can: &CanSpec) -> Result<(PathBuf, CanOptions)> {
+    let bad = |message: String| ErrorKind::Can {
+        meta: meta_path.to_path_buf(),
+        message,
+    };
+    for key in can.channels.keys() {
+        if !VEHICLE_COLUMNS.iter().skip(1).any(|c| c == key) {
+            return Err(bad(format!(
+                "[can.channels] `{key}` is not a vehicle channel of spec/channels.md (CAN logs carry the vehicle channels)"
+            ))
+            .into());
+        }
+    }
+    let log = match &can.log {
+        Some(name) => dir.join(name),
+        None => {
+            let found: Vec<PathBuf> = std::fs::read_dir(dir)
+                .map_err(|source| ErrorKind::File {
+                    action: "read",
+                    path: dir.to_path_buf(),
+                    source,
+                })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && wheeldiag_logs::can::LogFormat::of(p).is_some())
+                .collect();
+            match found.as_slice() {
+                [one] => one.clone(),
+                [] => {
+                    return Err(bad(format!(
+                        "[can] names no `log`, and {} holds no .blf, .asc or .log file",
+                        dir.display()
+                    ))
+                    .into());
+                }
+                many => {
+                    let names: Vec<String> = many
+                        .iter()
+                        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                        .collect();
+                    return Err(bad(format!(
+                        "[can] names no `log`, and {} holds several CAN logs ({}): name one",
+                        dir.display(),
+                        names.join(", ")
+                    ))
+                    .into());
+                }
+            }
+        }
+    };
+    let options = CanOptions {
+        bus: can.bus,
+        clock: can.clock.clone(),
+    };
+    Ok((log, options))
 }
 
 /// Our channels of one row of a log with `N` channels (15 vehicle, 7 motor), index 0 = `t`.
@@ -144,34 +305,55 @@ struct MappedLog<const N: usize> {
 }
 
 impl<const N: usize> MappedLog<N> {
+    /// Opens `log` for our channels `keys` (`N` of them, the time first), each through the
+    /// channel map `channels` (our name → the log's, scale, offset).
     fn open(
-        path: &Path,
-        ours: &[&str; N],
+        log: &VehicleLog,
+        keys: &[String],
         channels: &BTreeMap<String, ChannelSource>,
         dt: Option<f64>,
     ) -> Result<Self, LogError> {
-        let src = log::open(path)?;
-        let cols = src.columns();
-        let mut map = Vec::with_capacity(ours.len());
-        for name in ours {
-            let (theirs, scale, offset) = match channels.get(*name) {
+        let mut names = Vec::with_capacity(keys.len());
+        let mut map = Vec::with_capacity(keys.len());
+        for (i, key) in keys.iter().enumerate() {
+            let (theirs, scale, offset) = match channels.get(key) {
                 Some(c) => (c.name.as_str(), c.scale, c.offset),
-                None => (*name, 1.0, 0.0),
+                None => (key.as_str(), 1.0, 0.0),
             };
-            let Some(i) = cols.iter().position(|c| c == theirs) else {
-                return Err(LogError::MissingChannel {
-                    path: path.to_path_buf(),
-                    channel: if theirs == *name {
-                        theirs.to_string()
-                    } else {
-                        format!("{theirs} (for {name})")
-                    },
-                    present: cols.join(", "),
-                });
-            };
+            names.push(theirs);
             map.push((i, scale, offset));
         }
-        let raw = vec![f64::NAN; cols.len()];
+        let (time, rest) = names.split_first().unwrap_or((&"t", &[]));
+        let opened = match log {
+            VehicleLog::File(path) => log::open_channels(path, time, rest),
+            VehicleLog::Can { log, dbc, options } => {
+                wheeldiag_logs::can::open(log, dbc, options, time, rest)
+            }
+        };
+        // A channel missing under a mapped name says which of ours it stands for.
+        let src = opened.map_err(|e| match e {
+            LogError::MissingChannel {
+                path,
+                channel,
+                present,
+            } => {
+                let ours = names
+                    .iter()
+                    .zip(keys)
+                    .find(|(n, k)| **n == channel && **k != channel)
+                    .map(|(_, k)| k.clone());
+                LogError::MissingChannel {
+                    path,
+                    channel: match ours {
+                        Some(k) => format!("{channel} (for {k})"),
+                        None => channel,
+                    },
+                    present,
+                }
+            }
+            other => other,
+        })?;
+        let raw = vec![f64::NAN; src.columns().len()];
         Ok(MappedLog {
             src,
             map,
@@ -271,7 +453,7 @@ pub trait SampleSink<I> {
 }
 
 /// What a replay read.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ReplaySummary {
     /// Vehicle samples fed (including inserted missing ones).
     pub vehicle_samples: u64,
@@ -279,6 +461,13 @@ pub struct ReplaySummary {
     pub motor_samples: u64,
     /// Samples flagged as missing or with missing channels.
     pub flagged: u64,
+    /// Channels of a log at a lower rate than its clock (a multi-group MDF4 file, a CAN log),
+    /// by their names in the log, with the samples in which each held its last value
+    /// (`docs/extensions/channels.md`, "Channels at different rates").
+    pub held: Vec<(String, u64)>,
+    /// What clocked the samples of each log whose channels came at several rates (a channel
+    /// group, a CAN message).
+    pub clocks: Vec<String>,
     /// Time of the last sample plus one period, s.
     pub duration: f64,
 }
@@ -286,11 +475,26 @@ pub struct ReplaySummary {
 /// Estimated number of rows of the recording's logs: (vehicle, per motor).
 pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
     let v = match &rec.vehicle {
-        Some(p) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some(VehicleLog::File(p)) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some(can @ VehicleLog::Can { .. }) => {
+            let keys: Vec<String> = VEHICLE_COLUMNS.iter().map(|c| c.to_string()).collect();
+            MappedLog::<15>::open(can, &keys, &rec.vehicle_channels, None)?
+                .src
+                .rows_hint()
+                .unwrap_or(0)
+        }
         None => 0,
     };
     let m = match rec.motors.first() {
-        Some((_, p)) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some(m) => MappedLog::<7>::open(
+            &VehicleLog::File(m.path.clone()),
+            &m.keys,
+            &rec.meta.channels,
+            None,
+        )?
+        .src
+        .rows_hint()
+        .unwrap_or(0),
         None => 0,
     };
     Ok((v, m))
@@ -304,12 +508,14 @@ const BATCH_ROWS: usize = 2048;
 const QUEUE: usize = 2;
 
 /// What a log's reader thread knows at the end of the log.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct LogEnd {
     samples: u64,
     flagged: u64,
     last_t: f64,
     dt: Option<f64>,
+    /// How the log's channels at different rates were put onto its clock, if they were.
+    alignment: Option<Alignment>,
 }
 
 /// From a reader thread to the merge, in log order.
@@ -335,6 +541,7 @@ fn log_end<const N: usize>(log: &MappedLog<N>, samples: u64) -> LogEnd {
         flagged: log.flagged,
         last_t: log.last_t,
         dt: log.dt,
+        alignment: log.src.alignment(),
     }
 }
 
@@ -529,12 +736,13 @@ pub fn replay<L: MotorLane>(
     }
     let channels = &rec.meta.channels;
     let rates = rec.meta.rates;
+    let vehicle_keys: Vec<String> = VEHICLE_COLUMNS.iter().map(|c| c.to_string()).collect();
     let vehicle = match &rec.vehicle {
-        Some(p) => Some(VehicleRows {
+        Some(v) => Some(VehicleRows {
             log: MappedLog::open(
-                p,
-                &VEHICLE_COLUMNS,
-                channels,
+                v,
+                &vehicle_keys,
+                &rec.vehicle_channels,
                 rates.map(|r| 1.0 / r.vehicle),
             )?,
             samples: 0,
@@ -549,13 +757,13 @@ pub fn replay<L: MotorLane>(
         .motors
         .iter()
         .zip(lanes)
-        .map(|((id, p), lane)| {
+        .map(|(m, lane)| {
             Ok((
-                *id,
+                m.motor,
                 MotorRows {
                     log: MappedLog::open(
-                        p,
-                        &MOTOR_COLUMNS,
+                        &VehicleLog::File(m.path.clone()),
+                        &m.keys,
                         channels,
                         rates.map(|r| 1.0 / r.motor_control),
                     )?,
@@ -655,7 +863,7 @@ fn merge<I: Send>(
         }
     }
     fn end<T>(s: &Stream<T>) -> Option<LogEnd> {
-        s.end
+        s.end.clone()
     }
     let ends: Vec<LogEnd> = vehicle
         .as_ref()
@@ -670,6 +878,15 @@ fn merge<I: Send>(
         .map(|e| e.samples)
         .sum();
     summary.flagged = ends.iter().map(|e| e.flagged).sum();
+    summary.held = ends
+        .iter()
+        .filter_map(|e| e.alignment.as_ref())
+        .flat_map(|a| a.held.iter().cloned())
+        .collect();
+    summary.clocks = ends
+        .iter()
+        .filter_map(|e| e.alignment.as_ref().map(|a| a.clock.clone()))
+        .collect();
     let last_t = ends
         .iter()
         .map(|e| e.last_t)

@@ -243,6 +243,19 @@ pub fn run(cli: Cli) -> Result<()> {
                     r.flagged,
                     report.seconds
                 );
+                if !r.clocks.is_empty() {
+                    let held: Vec<String> =
+                        r.held.iter().map(|(c, n)| format!("{c} in {n}")).collect();
+                    println!(
+                        "  clocked by {}; held between their samples: {}",
+                        r.clocks.join(", "),
+                        if held.is_empty() {
+                            "none".to_string()
+                        } else {
+                            held.join(", ")
+                        }
+                    );
+                }
                 print_events(&report.diagnosis);
                 println!("wrote {}", report.out.display());
             }

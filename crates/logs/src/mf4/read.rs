@@ -83,6 +83,20 @@ impl Mf4Source {
         Self::from_reader(open_file(path)?, path)
     }
 
+    /// The names of the channels of every channel group of `path`, masters left out, in file
+    /// order.
+    pub fn channel_names(path: &Path) -> Result<Vec<String>, LogError> {
+        let fault = fault_to(path);
+        let mut blocks = Blocks::new(open_file(path)?).map_err(&fault)?;
+        let cat = catalog::read(&mut blocks).map_err(&fault)?;
+        Ok(cat
+            .groups
+            .iter()
+            .flat_map(|g| g.channels.iter().filter(|c| !c.is_master))
+            .map(|c| c.name.clone())
+            .collect())
+    }
+
     /// Opens `path` with the channels `channels`, by name, after the time (see
     /// [`Mf4Source::from_reader_channels`]).
     pub fn open_channels(path: &Path, time: &str, channels: &[&str]) -> Result<Self, LogError> {

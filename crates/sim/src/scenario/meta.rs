@@ -2,7 +2,8 @@
 //! (`[vehicle]`, `[motor]`, `[diagnosis]`), the angle convention of `theta`, the voltage delay,
 //! and extensions: `scenario` (the name of the run that was recorded), `[rates]` (nominal log
 //! rates, Hz), `[channels]` (a channel map for logs whose names differ from ours) and
-//! `[inverter]` (what lies between the logged `vd`, `vq` and the winding: [`Inverter`]).
+//! `[inverter]` (what lies between the logged `vd`, `vq` and the winding: [`Inverter`]) and
+//! `[can]` (the vehicle channels from a CAN log decoded with a DBC file: [`CanSpec`]).
 //!
 //! A recording never inherits our plant's inverter: without `[inverter]` (and without a
 //! `dead_time` under `[motor]`, which older recordings used), the drive's dead time is unknown
@@ -83,6 +84,38 @@ struct RawInverter {
     current_band: Option<Spanned<f64>>,
 }
 
+/// `[can]`: the vehicle channels come from a CAN log decoded with a DBC file
+/// (`docs/extensions/channels.md`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CanSpec {
+    /// The CAN log's file name in the recording folder (`.blf`, `.asc`, candump `.log`);
+    /// `None`: the folder's only such file.
+    pub log: Option<String>,
+    /// The DBC file's name in the recording folder.
+    pub dbc: String,
+    /// Only frames of this bus (channel, 1-based as Vector tools count them).
+    pub bus: Option<u8>,
+    /// The message whose frames clock the vehicle samples; `None`: the fastest mapped one.
+    pub clock: Option<String>,
+    /// `[can.channels]`: our vehicle channel → the DBC signal (`MESSAGE.SIGNAL`, or `SIGNAL`
+    /// where unique), with a unit scale and offset.
+    pub channels: BTreeMap<String, ChannelSource>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCan {
+    #[serde(default)]
+    log: Option<String>,
+    dbc: Spanned<String>,
+    #[serde(default)]
+    bus: Option<Spanned<i64>>,
+    #[serde(default)]
+    clock: Option<String>,
+    #[serde(default)]
+    channels: Option<BTreeMap<String, Spanned<RawChannel>>>,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawMeta {
@@ -106,6 +139,8 @@ struct RawMeta {
     channels: Option<BTreeMap<String, Spanned<RawChannel>>>,
     #[serde(default)]
     inverter: Option<Spanned<RawInverter>>,
+    #[serde(default)]
+    can: Option<RawCan>,
 }
 
 /// A validated `meta.toml`.
@@ -131,6 +166,8 @@ pub struct Meta {
     pub channels: BTreeMap<String, ChannelSource>,
     /// `[inverter]`, or a `dead_time` under `[motor]`; [`Inverter::Unknown`] if neither.
     pub inverter: Inverter,
+    /// `[can]`, if the vehicle channels come from a CAN log.
+    pub can: Option<CanSpec>,
 }
 
 /// Parses and validates a `meta.toml`.
@@ -192,36 +229,37 @@ pub fn parse_meta(src: &str) -> Result<Meta, ScenarioError> {
         None => None,
         Some(r) => Some(v.rates(Some(r))?),
     };
-    let mut channels = BTreeMap::new();
-    for (ours, src) in raw.channels.unwrap_or_default() {
-        let line = v.line(&src);
-        let key = format!("channels.{ours}");
-        let (name, scale, offset) = match src.into_inner() {
-            RawChannel::Name(n) => (n, 1.0, 0.0),
-            RawChannel::Full {
-                name,
-                scale,
-                offset,
-            } => (name, scale.unwrap_or(1.0), offset.unwrap_or(0.0)),
-        };
-        if name.is_empty() || !scale.is_finite() || scale == 0.0 || !offset.is_finite() {
-            return Err(ScenarioError::new(
-                Some(line),
-                key,
-                format!(
-                    "needs a channel name and a finite, non-zero scale, got {name:?}, scale {scale}, offset {offset}"
+    let channels = channel_map(&v, raw.channels.unwrap_or_default(), "channels")?;
+    let can = match raw.can {
+        None => None,
+        Some(c) => {
+            let bus = match &c.bus {
+                None => None,
+                Some(b) => Some(
+                    u8::try_from(*b.get_ref())
+                        .ok()
+                        .filter(|n| *n >= 1)
+                        .ok_or_else(|| {
+                            v.err(
+                                b,
+                                "can.bus",
+                                format!("must be 1..=255, got {}", b.get_ref()),
+                            )
+                        })?,
                 ),
-            ));
+            };
+            if c.dbc.get_ref().is_empty() {
+                return Err(v.err(&c.dbc, "can.dbc", "needs the DBC file's name"));
+            }
+            Some(CanSpec {
+                log: c.log,
+                dbc: c.dbc.into_inner(),
+                bus,
+                clock: c.clock,
+                channels: channel_map(&v, c.channels.unwrap_or_default(), "can.channels")?,
+            })
         }
-        channels.insert(
-            ours,
-            ChannelSource {
-                name,
-                scale,
-                offset,
-            },
-        );
-    }
+    };
     let inverter = match raw.inverter {
         Some(t) => inverter(&v, t)?,
         None => match motor.overrides.iter().find(|o| o.key == "dead_time") {
@@ -249,7 +287,47 @@ pub fn parse_meta(src: &str) -> Result<Meta, ScenarioError> {
         rates,
         channels,
         inverter,
+        can,
     })
+}
+
+/// Validates a channel map (`[channels]`, `[can.channels]`; `table` names it in errors).
+fn channel_map(
+    v: &Validator<'_>,
+    raw: BTreeMap<String, Spanned<RawChannel>>,
+    table: &str,
+) -> Result<BTreeMap<String, ChannelSource>, ScenarioError> {
+    let mut channels = BTreeMap::new();
+    for (ours, src) in raw {
+        let line = v.line(&src);
+        let key = format!("{table}.{ours}");
+        let (name, scale, offset) = match src.into_inner() {
+            RawChannel::Name(n) => (n, 1.0, 0.0),
+            RawChannel::Full {
+                name,
+                scale,
+                offset,
+            } => (name, scale.unwrap_or(1.0), offset.unwrap_or(0.0)),
+        };
+        if name.is_empty() || !scale.is_finite() || scale == 0.0 || !offset.is_finite() {
+            return Err(ScenarioError::new(
+                Some(line),
+                key,
+                format!(
+                    "needs a channel name and a finite, non-zero scale, got {name:?}, scale {scale}, offset {offset}"
+                ),
+            ));
+        }
+        channels.insert(
+            ours,
+            ChannelSource {
+                name,
+                scale,
+                offset,
+            },
+        );
+    }
+    Ok(channels)
 }
 
 /// Validates `[inverter]`: every value finite, `dead_time ≥ 0` (required), the others `> 0`,
@@ -382,5 +460,34 @@ mod tests {
         assert_eq!(e.key, "park");
         let e = parse_meta("colour = 1\n").unwrap_err();
         assert!(e.message.contains("colour"), "{e}");
+    }
+
+    #[test]
+    fn a_can_table_names_its_dbc_log_bus_clock_and_signals() {
+        let m = parse_meta(
+            "[can]\nlog = \"drive.blf\"\ndbc = \"car.dbc\"\nbus = 2\nclock = \"Wheels\"\n[can.channels]\nax = \"IMU.LongAccel\"\nyaw_rate = { name = \"IMU.YawRate\", scale = 0.0174533 }\n",
+        )
+        .unwrap();
+        let can = m.can.unwrap();
+        assert_eq!(can.log.as_deref(), Some("drive.blf"));
+        assert_eq!(can.dbc, "car.dbc");
+        assert_eq!((can.bus, can.clock.as_deref()), (Some(2), Some("Wheels")));
+        assert_eq!(can.channels["ax"].name, "IMU.LongAccel");
+        assert_eq!(can.channels["yaw_rate"].scale, 0.0174533);
+        assert!(parse_meta("").unwrap().can.is_none());
+        for (src, key, line) in [
+            ("[can]\ndbc = \"a.dbc\"\nbus = 0\n", "can.bus", 3),
+            ("[can]\ndbc = \"\"\n", "can.dbc", 2),
+            (
+                "[can]\ndbc = \"a.dbc\"\n[can.channels]\nax = { name = \"A.B\", scale = 0.0 }\n",
+                "can.channels.ax",
+                4,
+            ),
+        ] {
+            let e = parse_meta(src).unwrap_err();
+            assert_eq!((e.key.as_str(), e.line), (key, Some(line)), "{src}: {e}");
+        }
+        let e = parse_meta("[can]\nlog = \"x.blf\"\n").unwrap_err();
+        assert!(e.message.contains("dbc"), "{e}");
     }
 }

@@ -11,7 +11,7 @@ mod signal;
 mod validate;
 
 pub use error::ScenarioError;
-pub use meta::{ChannelSource, Inverter, Meta, ParkConvention, parse_meta};
+pub use meta::{CanSpec, ChannelSource, Inverter, Meta, ParkConvention, parse_meta};
 pub use signal::Signal;
 pub use validate::parse;
 
