@@ -648,7 +648,7 @@ SIG_VALTYPE_ 2566914305 Vx : 2;
             .unwrap();
         let text = e.to_string();
         assert!(
-            text.starts_with("drive.blf: channel `LongAccel`: the log does not match car.dbc"),
+            text.starts_with("drive.blf: does not match car.dbc: none of its 398 frames"),
             "{text}"
         );
         assert!(text.contains("0x101"), "{text}");
@@ -660,7 +660,7 @@ SIG_VALTYPE_ 2566914305 Vx : 2;
         let mut r = [0.0; 2];
         let e = src.next_row(&mut r).unwrap_err().to_string();
         assert!(
-            e.contains("has 8 data bytes; its signals in car.dbc need 16"),
+            e.contains("has 8 data bytes; its signals need 16"),
             "{e}"
         );
     }
