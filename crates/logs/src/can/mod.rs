@@ -16,6 +16,9 @@ pub mod signal;
 pub mod source;
 pub mod text;
 
+#[cfg(test)]
+mod robustness_tests;
+
 pub use source::{CanOptions, CanSource, open};
 
 use std::path::Path;

@@ -659,9 +659,6 @@ SIG_VALTYPE_ 2566914305 Vx : 2;
         let mut src = source(log(), &long, &["Vx"], &CanOptions::default()).unwrap();
         let mut r = [0.0; 2];
         let e = src.next_row(&mut r).unwrap_err().to_string();
-        assert!(
-            e.contains("has 8 data bytes; its signals need 16"),
-            "{e}"
-        );
+        assert!(e.contains("has 8 data bytes; its signals need 16"), "{e}");
     }
 }

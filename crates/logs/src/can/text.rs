@@ -27,6 +27,9 @@ pub enum Dialect {
     Candump,
 }
 
+/// A frame line's bus, identifier, extended flag and data.
+type Parsed = (u8, u32, bool, Vec<u8>);
+
 /// Longest line read (a CAN FD line is about 300 characters).
 const LINE_CAP: usize = 1 << 16;
 
@@ -147,7 +150,7 @@ impl<R: BufRead + Send> TextReader<R> {
     }
 
     /// `CHANNEL ID[x] Rx|Tx d DLC BYTES...`; `None` for other events.
-    fn asc_classic(&self, w: &[&str]) -> Result<Option<(u8, u32, bool, Vec<u8>)>, LogError> {
+    fn asc_classic(&self, w: &[&str]) -> Result<Option<Parsed>, LogError> {
         let (Some(ch), Some(id), Some(_dir), Some(kind)) =
             (w.first(), w.get(1), w.get(2), w.get(3))
         else {
@@ -170,7 +173,7 @@ impl<R: BufRead + Send> TextReader<R> {
     }
 
     /// `CANFD CHANNEL Rx|Tx ID[x] [NAME] BRS ESI DLC LENGTH BYTES...`.
-    fn asc_fd(&self, w: &[&str]) -> Result<Option<(u8, u32, bool, Vec<u8>)>, LogError> {
+    fn asc_fd(&self, w: &[&str]) -> Result<Option<Parsed>, LogError> {
         let (Some(ch), Some(dir), Some(id)) = (w.get(1), w.get(2), w.get(3)) else {
             return Ok(None);
         };
