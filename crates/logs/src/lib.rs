@@ -157,6 +157,8 @@ pub trait RowSource: Send {
 pub struct Alignment {
     /// What clocks the rows (a channel group, a CAN message).
     pub clock: String,
+    /// The clock's period, s, once known (a CAN log's from its pre-scan).
+    pub period: Option<f64>,
     /// For each column that held a value between its samples: its name and the rows in which
     /// it did.
     pub held: Vec<(String, u64)>,
@@ -171,6 +173,7 @@ impl Alignment {
     pub(crate) fn of(aligner: &align::Aligner, columns: &[String], clock: &str) -> Self {
         Alignment {
             clock: clock.to_string(),
+            period: aligner.base_period(),
             held: columns
                 .iter()
                 .skip(1)

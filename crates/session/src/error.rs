@@ -128,6 +128,18 @@ pub enum ErrorKind {
         /// What is wrong.
         message: String,
     },
+    /// The clock of a log's vehicle samples (a CAN message) is not at the vehicle rate.
+    #[error("{}: the vehicle samples come every {:.3} ms ({clock}), but the vehicle rate is {rate} Hz ({:.3} ms): set `[rates] vehicle` in meta.toml", path.display(), period * 1e3, 1e3 / rate)]
+    ClockRate {
+        /// The log.
+        path: PathBuf,
+        /// What clocks its samples.
+        clock: String,
+        /// Its period, s.
+        period: f64,
+        /// `[rates] vehicle` (or the default), Hz.
+        rate: f64,
+    },
     /// A row of a log that cannot be replayed.
     #[error("{}: row {row}: {problem}", path.display())]
     Row {

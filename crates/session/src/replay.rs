@@ -749,6 +749,23 @@ pub fn replay<L: MotorLane>(
         }),
         None => None,
     };
+    // The vehicle samples of a CAN log come at its clock message's rate, which must be the
+    // diagnoser's vehicle rate.
+    if let Some(v) = &vehicle
+        && let Some(a) = v.log.src.alignment()
+        && let Some(period) = a.period
+    {
+        let rate = rates.unwrap_or_default().vehicle;
+        if (period * rate - 1.0).abs() > 0.05 {
+            return Err(ErrorKind::ClockRate {
+                path: v.log.src.path().to_path_buf(),
+                clock: a.clock,
+                period,
+                rate,
+            }
+            .into());
+        }
+    }
     let park_shift = match rec.meta.park {
         ParkConvention::QOnA => 0.0,
         ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
