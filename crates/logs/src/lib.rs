@@ -13,6 +13,7 @@
 //! - [`csv`]: CSV with a header row, shortest round-trip numbers;
 //! - [`mf4`]: ASAM MDF 4 (several channel groups, sorted, optionally deflate-compressed data
 //!   blocks);
+//! - [`can`]: CAN logs (BLF, ASC, candump) decoded with a DBC file, as rows of signals;
 //! - `parquet` (feature `parquet`, on by default): Apache Parquet through the arrow reader and
 //!   writer; without the feature `.parquet` files give [`LogError::Unsupported`];
 //! - `robustness_tests`: damaged files of every format are refused, never a panic.

@@ -12,7 +12,9 @@
 //!   ([`diagnose_run::configure`]);
 //! - [`collect`]: the run observer writing the traces and the recording, keeping plot columns;
 //! - [`replay`]: a recording folder's logs merged by time into live sample order, each log on
-//!   its own thread (motor low levels there too: [`replay::MotorLane`]);
+//!   its own thread (motor low levels there too: [`replay::MotorLane`]); the vehicle channels
+//!   from a log file or from a CAN log with a DBC (`meta.toml` `[can]`), a motor's from its log
+//!   or from the vehicle's MDF4 file ([`replay::combined_motor_keys`]);
 //! - [`record`]: the logs of spec/channels.md (`--record`);
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md); [`score`]: its scoring rules;
 //! - [`output`], [`table`]: atomic output folders, trace tables;
