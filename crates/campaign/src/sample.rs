@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultKind, FaultTarget};
+use wheeldiag_sim::scenario::MAX_STEER;
 
 /// One sampled fault.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -145,11 +146,13 @@ pub fn plan(spec: &CampaignSpec, index: u64, fault_free: bool) -> RunPlan {
         }
     }
     let manoeuvre = pick(&mut rng, &d.manoeuvres).unwrap_or(Manoeuvre::Straight);
+    // A lateral acceleration asked of a slow car may need more angle than the rack has.
     let amp = sign(&mut rng)
         * match d.lateral_acceleration {
             Some(ay) => d.steer_model.steer_for(uniform(&mut rng, ay), vx),
             None => uniform(&mut rng, d.steer_amplitude),
-        };
+        }
+        .min(MAX_STEER);
     let freq = uniform(&mut rng, d.steer_frequency);
     let ts = rng.random_range(0.1..=0.5) * duration;
     match manoeuvre {
@@ -378,6 +381,22 @@ mod tests {
                     _ => assert_eq!(f.value.abs(), m),
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_slow_car_asked_for_much_lateral_acceleration_steers_no_further_than_the_rack() {
+        // calibration-000176: 4 m/s² at 3 m/s asked for 0.65 rad, and the run was refused.
+        let s = spec(
+            "[initial]\nvx = [3.0, 4.0]\n[driver]\nmanoeuvres = [\"sine\", \"step-steer\"]\nlateral_acceleration = 4.0\n",
+        );
+        let nominal = VehicleModelParams::default();
+        for i in 0..20 {
+            let text = plan(&s, i, true).scenario_toml(&s, Some(&nominal));
+            let (sc, _) = wheeldiag_session::simulate::scenario_from_text(&text, "run")
+                .unwrap_or_else(|e| panic!("{e}\n{text}"));
+            let (lo, hi) = sc.driver.steer.range();
+            assert!(lo >= -MAX_STEER && hi <= MAX_STEER && hi - lo > 0.5, "{lo} {hi}");
         }
     }
 }

@@ -15,6 +15,10 @@ pub use meta::{CanSpec, ChannelSource, Inverter, Meta, ParkConvention, parse_met
 pub use signal::Signal;
 pub use validate::parse;
 
+/// The largest front-wheel angle a scenario may command, rad: the rack's end stop (about 34°
+/// at the wheel, as on passenger cars; the single-track tyre model is not meant beyond it).
+pub const MAX_STEER: f64 = 0.6;
+
 use wheeldiag_core::{FaultKind, FaultTarget};
 
 /// What is simulated.

@@ -356,12 +356,12 @@ impl<'a> Validator<'a> {
             Some(s) => {
                 let (sig, line) = self.signal(s, "driver.steer")?;
                 let (lo, hi) = sig.range();
-                if lo < -0.6 || hi > 0.6 {
+                if lo < -MAX_STEER || hi > MAX_STEER {
                     return Err(ScenarioError::new(
                         Some(line),
                         "driver.steer",
                         format!(
-                            "front-wheel angle must lie in -0.6..0.6 rad, got values from {lo} to {hi}"
+                            "front-wheel angle must lie in -{MAX_STEER}..{MAX_STEER} rad, got values from {lo} to {hi}"
                         ),
                     ));
                 }
