@@ -276,7 +276,11 @@ impl HighLevelDiagnoser {
         // after): an accelerometer fault corrupts eq. (13)'s numerator, and the memory would
         // leave r1-r4 wrong long after the fault (they see it through the loads anyway).
         self.residuals.hold_kx(self.out.over & bit(6) != 0);
-        self.residuals.hold_radius(self.out.over != 0);
+        // The rolling radii and the calibrated k_x learn nothing while an event is open either:
+        // a fault's residual dips under its threshold between confirmation and clearing, and a
+        // wheel-speed offset learnt as a radius then alarms for seconds after the fault ended.
+        self.residuals
+            .hold_radius(self.out.over != 0 || self.events.active().next().is_some());
         self.residuals
             .hold_mass(self.out.over, &self.out.values.r, &self.out.thresholds);
         let out = &mut self.out;
