@@ -2,7 +2,7 @@
 //! commands) and, with `--record`, the measurement logs; keeps decimated columns for the plots.
 
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
-use crate::record::Recorder;
+use crate::record::{MOTOR_COLUMNS, Recorder, VEHICLE_COLUMNS, motor_row, vehicle_row};
 use crate::table::Table;
 use crate::{Error, Result};
 use std::ops::ControlFlow;
@@ -89,6 +89,21 @@ pub const MOTOR_TRACE: [&str; 18] = [
     "ic",
 ];
 
+/// Full-rate copies of a run kept in memory ([`Collector::keep_in_memory`]; the Python
+/// package's `Run`): the measurement logs of spec/channels.md and the truth traces.
+pub struct Kept {
+    /// The vehicle log ([`VEHICLE_COLUMNS`]), every sample (vehicle runs).
+    pub vehicle: Option<Table>,
+    /// The motor logs ([`MOTOR_COLUMNS`]), every sample, in [`Collector::motor_names`] order
+    /// (empty unless asked for: 20 kHz per motor).
+    pub motors: Vec<Table>,
+    /// The vehicle trace ([`VEHICLE_TRACE`]), every sample (vehicle runs).
+    pub vehicle_truth: Option<Table>,
+    /// The motor traces ([`MOTOR_TRACE`]) at the trace files' rate (the vehicle rate in a
+    /// vehicle run, every sample on the bench).
+    pub motor_truth: Vec<Table>,
+}
+
 /// Builds the diagnosis of a run once the trace files are known.
 pub type MakeDiagnosis<'a> = &'a dyn Fn(&TraceSpec<'_>) -> Result<DiagnosisRun>;
 
@@ -103,6 +118,8 @@ pub struct Collector {
     /// The diagnosis of the run (vehicle scenarios).
     pub diagnosis: Option<DiagnosisRun>,
     recorder: Option<Recorder>,
+    /// Full-rate copies, if asked for ([`Collector::keep_in_memory`]).
+    pub kept: Option<Kept>,
     error: Option<Error>,
 }
 
@@ -188,8 +205,40 @@ impl Collector {
             motor_names,
             diagnosis,
             recorder,
+            kept: None,
             error: None,
         })
+    }
+
+    /// From now on keeps full-rate copies of the run in [`Collector::kept`]: the vehicle log
+    /// and trace, the motor traces at the trace's rate, and (if `motor_logs`) the motor logs at
+    /// every sample.
+    pub fn keep_in_memory(&mut self, scenario: &Scenario, motor_logs: bool) {
+        let rates = scenario.rates;
+        let vehicle_rows = (scenario.duration * rates.vehicle).ceil() as u64 + 1;
+        let motor_rows = (scenario.duration * rates.motor_control).ceil() as u64 + 1;
+        let vehicle = scenario.kind == ScenarioKind::Vehicle;
+        let stride = if vehicle {
+            u64::from(rates.motor_steps_per_vehicle_sample())
+        } else {
+            1
+        };
+        let n = self.motor_names.len();
+        self.kept = Some(Kept {
+            vehicle: vehicle.then(|| Table::in_memory(VEHICLE_COLUMNS.to_vec(), vehicle_rows, 1)),
+            motors: if motor_logs {
+                (0..n)
+                    .map(|_| Table::in_memory(MOTOR_COLUMNS.to_vec(), motor_rows, 1))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            vehicle_truth: vehicle
+                .then(|| Table::in_memory(VEHICLE_TRACE.to_vec(), vehicle_rows, 1)),
+            motor_truth: (0..n)
+                .map(|_| Table::in_memory(MOTOR_TRACE.to_vec(), motor_rows, stride))
+                .collect(),
+        });
     }
 
     fn keep(&mut self, r: Result<()>) -> ControlFlow<()> {
@@ -283,6 +332,14 @@ impl Collector {
         if let Some(r) = &mut self.recorder {
             r.vehicle(s)?;
         }
+        if let Some(k) = &mut self.kept {
+            if let Some(v) = &mut k.vehicle {
+                v.push(&vehicle_row(s))?;
+            }
+            if let Some(v) = &mut k.vehicle_truth {
+                v.push(&row)?;
+            }
+        }
         if let Some(d) = &mut self.diagnosis {
             d.vehicle_sample(s)?;
         }
@@ -297,6 +354,14 @@ impl Collector {
         }
         if let Some(r) = &mut self.recorder {
             r.motor(i, s)?;
+        }
+        if let Some(k) = &mut self.kept {
+            if let Some(m) = k.motors.get_mut(i) {
+                m.push(&motor_row(s))?;
+            }
+            if let Some(m) = k.motor_truth.get_mut(i) {
+                m.push(&row)?;
+            }
         }
         if let Some(d) = &mut self.diagnosis {
             d.motor_sample(motor, s)?;

@@ -1,7 +1,10 @@
 //! `wheeldiag diagnose RECORDING --out DIR`: replays a recording folder (`spec/channels.md`)
 //! through the same diagnosis session, trace writers and plots (the caller's
 //! [`DrawFigures`]) as `simulate`, so a recording of a simulated run gives the live run's
-//! `diagnosis.json` events.
+//! `diagnosis.json` events. [`diagnose_in_memory`] is the same replay and diagnosis with no
+//! output at all (the Python package's `diagnose`, of a folder or of arrays), and
+//! [`DiagnosisSetup`] the diagnoser a recording's `meta.toml` describes, shared with the
+//! streaming session ([`crate::stream`]).
 
 use crate::collect::{Collector, motor_slot, motor_trace_row};
 use crate::diagnose_run::{
@@ -20,10 +23,13 @@ use std::time::Instant;
 use wheeldiag_core::integrated::DiagnoserConfig;
 use wheeldiag_core::isolation::debounce::EventChanges;
 use wheeldiag_core::lowlevel::SLOTS;
+use wheeldiag_core::motor::MotorModel;
+use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
 use wheeldiag_sim::drive::{DriveOutput, MotorParams};
 use wheeldiag_sim::preset::PresetKind;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
+use wheeldiag_sim::scenario::Meta;
 use wheeldiag_sim::scenario::{DriverSpec, Longitudinal, Rates, Scenario, ScenarioKind, Signal};
 use wheeldiag_sim::setup::resolve;
 use wheeldiag_sim::vehicle::{VehicleParams, VehicleState};
@@ -229,25 +235,133 @@ fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scen
     }
 }
 
+/// The diagnoser that a recording's `meta.toml` describes: its presets resolved, its
+/// `[diagnosis]` table applied, its inverter (never the preset's: [`recording_motor_model`]).
+#[derive(Clone, Copy, Debug)]
+pub struct DiagnosisSetup {
+    /// Vehicle or motor bench.
+    pub kind: ScenarioKind,
+    /// The diagnoser's nominal vehicle model.
+    pub model: VehicleModelParams,
+    /// The diagnoser's motor model.
+    pub motor_model: MotorModel,
+    /// The diagnoser's settings.
+    pub config: DiagnoserConfig,
+    /// The recording's nominal rates (`[rates]`, or the defaults).
+    pub rates: Rates,
+}
+
+impl DiagnosisSetup {
+    /// The setup of `meta`; errors name `origin` (the `meta.toml` file), the key and line.
+    pub fn of(meta: &Meta, origin: &str) -> Result<Self> {
+        let invalid = |error| ErrorKind::Scenario {
+            origin: origin.to_string(),
+            error,
+        };
+        let vehicle: VehicleParams =
+            resolve(&meta.vehicle, PresetKind::Vehicle).map_err(invalid)?;
+        let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor).map_err(invalid)?;
+        let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
+        let mut config = DiagnoserConfig::default();
+        configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| {
+            ErrorKind::Settings {
+                origin: origin.to_string(),
+                error,
+            }
+        })?;
+        Ok(DiagnosisSetup {
+            kind: meta.kind,
+            model,
+            motor_model: recording_motor_model(&motor, &meta.inverter),
+            config,
+            rates: meta.rates.unwrap_or_default(),
+        })
+    }
+
+    /// A diagnosis session of this setup, tracing as `trace` says.
+    pub fn diagnosis_run(&self, trace: &TraceSpec<'_>) -> Result<DiagnosisRun> {
+        let motor_dt = 1.0 / self.rates.motor_control;
+        match self.kind {
+            ScenarioKind::Vehicle => DiagnosisRun::vehicle(
+                self.model,
+                self.motor_model,
+                self.config,
+                1.0 / self.rates.vehicle,
+                motor_dt,
+                trace,
+            ),
+            ScenarioKind::MotorBench => {
+                DiagnosisRun::bench(self.motor_model, self.config, motor_dt, trace)
+            }
+        }
+    }
+}
+
+/// The main thread's side of [`diagnose_in_memory`]: vehicle samples and the motors' event
+/// changes into the session.
+struct RunFeed<'a>(&'a mut DiagnosisRun);
+
+impl SampleSink<Box<EventChanges<FaultTarget, SLOTS>>> for RunFeed<'_> {
+    fn vehicle(&mut self, s: &VehicleSample) -> Result<()> {
+        self.0.vehicle_sample(s)
+    }
+
+    fn motor(
+        &mut self,
+        motor: MotorId,
+        t: f64,
+        changes: Box<EventChanges<FaultTarget, SLOTS>>,
+    ) -> Result<()> {
+        self.0.integrate_motor(motor, t, &changes);
+        Ok(())
+    }
+}
+
+impl MotorLane for LowLevelLane {
+    type Item = Box<EventChanges<FaultTarget, SLOTS>>;
+
+    fn sample(&mut self, s: &MotorSample) -> Result<Option<Self::Item>> {
+        LowLevelLane::sample(self, s)
+    }
+}
+
+/// Replays and diagnoses `rec` (a folder or logs in memory) as [`execute`] does, keeping no
+/// trace and writing nothing: the `diagnosis.json` document and what was read.
+pub fn diagnose_in_memory(rec: &Recording) -> Result<(DiagnosisFile, ReplaySummary)> {
+    let setup = DiagnosisSetup::of(&rec.meta, &rec.meta_origin)?;
+    let trace = TraceSpec {
+        dir: None,
+        vehicle_samples: 0,
+        motor_samples: 0,
+        motor_stride: 1,
+        traces: false,
+    };
+    let mut run = setup.diagnosis_run(&trace)?;
+    let lanes: Vec<LowLevelLane> = rec
+        .motors
+        .iter()
+        .map(|(motor, _)| run.split_low_level(*motor))
+        .collect();
+    let (summary, lanes) = replay(rec, lanes, &mut RunFeed(&mut run))?;
+    for lane in lanes {
+        run.rejoin(lane);
+    }
+    let events = run.finish()?;
+    let name = rec
+        .meta
+        .scenario
+        .clone()
+        .unwrap_or_else(|| "recording".into());
+    Ok((DiagnosisFile::new(&name, summary.duration, events), summary))
+}
+
 /// Replays and diagnoses, the plots by `figures` (if `cfg.plots`); the output folder appears
 /// only if everything succeeded.
 pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<DiagnoseReport> {
     let rec = &cfg.recording;
     let meta = &rec.meta;
-    let origin = || format!("{}/meta.toml", rec.dir.display());
-    let invalid = |error| ErrorKind::Scenario {
-        origin: origin(),
-        error,
-    };
-    let vehicle: VehicleParams = resolve(&meta.vehicle, PresetKind::Vehicle).map_err(invalid)?;
-    let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor).map_err(invalid)?;
-    let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
-    let mut config = DiagnoserConfig::default();
-    configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| ErrorKind::Settings {
-        origin: origin(),
-        error,
-    })?;
-    let rates = meta.rates.unwrap_or_default();
+    let setup = DiagnosisSetup::of(meta, &rec.meta_origin)?;
+    let rates = setup.rates;
     let (v_rows, m_rows) = rows_hint(rec)?;
     let name = meta.scenario.clone().unwrap_or_else(|| "recording".into());
     let estimate = match meta.kind {
@@ -258,20 +372,7 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
 
     let out = OutputDir::create(&cfg.out)?;
     let dir = out.path().to_path_buf();
-    let motor_model = recording_motor_model(&motor, &meta.inverter);
-    let make = |trace: &TraceSpec<'_>| match meta.kind {
-        ScenarioKind::Vehicle => DiagnosisRun::vehicle(
-            model,
-            motor_model,
-            config,
-            1.0 / rates.vehicle,
-            1.0 / rates.motor_control,
-            trace,
-        ),
-        ScenarioKind::MotorBench => {
-            DiagnosisRun::bench(motor_model, config, 1.0 / rates.motor_control, trace)
-        }
-    };
+    let make = |trace: &TraceSpec<'_>| setup.diagnosis_run(trace);
     let mut collector = Collector::new(&scenario, Some(&dir), None, Some(&make), false)?;
     let started = Instant::now();
     let (vehicle_truth, motor_truth) = no_truth();

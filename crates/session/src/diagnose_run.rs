@@ -238,6 +238,15 @@ impl LowLevelLane {
     }
 }
 
+/// One change of a diagnosis: an event began (`began`) or ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Change {
+    /// `true`: the event began; `false`: it ended (its `cleared_at` is set).
+    pub began: bool,
+    /// The event, as `diagnosis.json` holds it.
+    pub event: Event,
+}
+
 /// A running diagnosis.
 pub struct DiagnosisRun {
     diag: Diagnoser,
@@ -246,6 +255,10 @@ pub struct DiagnosisRun {
     high_trace: Option<Table>,
     low_traces: Vec<Table>,
     low_names: Vec<&'static str>,
+    /// `H_W` of the last vehicle step (the trace's `flag_W`).
+    flags: [bool; 4],
+    /// Every change since the last [`Self::take_changes`], if asked for ([`Self::keep_changes`]).
+    changes: Option<Vec<EventChange<DiagnosedFault>>>,
 }
 
 impl DiagnosisRun {
@@ -312,11 +325,47 @@ impl DiagnosisRun {
             high_trace,
             low_traces,
             low_names,
+            flags: [false; 4],
+            changes: None,
         })
+    }
+
+    /// From now on, keeps every change of the diagnosis for [`Self::take_changes`] (a caller
+    /// that streams samples and wants each step's changes).
+    pub fn keep_changes(&mut self) {
+        self.changes.get_or_insert_with(Vec::new);
+    }
+
+    /// Whether changes are waiting for [`Self::take_changes`].
+    pub fn has_changes(&self) -> bool {
+        self.changes.as_ref().is_some_and(|c| !c.is_empty())
+    }
+
+    /// The changes since the last call, in order (none unless [`Self::keep_changes`]).
+    pub fn take_changes(&mut self) -> Vec<Change> {
+        let Some(kept) = self.changes.as_mut().filter(|c| !c.is_empty()) else {
+            return Vec::new();
+        };
+        let kept = std::mem::take(kept);
+        kept.iter()
+            .map(|c| match c {
+                EventChange::Began(e) => Change {
+                    began: true,
+                    event: self.event(e),
+                },
+                EventChange::Ended(e) => Change {
+                    began: false,
+                    event: self.event(e),
+                },
+            })
+            .collect()
     }
 
     fn record<'a>(&mut self, changes: impl Iterator<Item = &'a EventChange<DiagnosedFault>>) {
         for c in changes {
+            if let Some(kept) = &mut self.changes {
+                kept.push(*c);
+            }
             match c {
                 EventChange::Began(e) => self.open.push(*e),
                 EventChange::Ended(e) => {
@@ -399,12 +448,25 @@ impl DiagnosisRun {
 
     /// Diagnoses one vehicle sample.
     pub fn vehicle_sample(&mut self, s: &VehicleSample) -> Result<()> {
-        let out = *self.diag.step_vehicle(s);
-        self.record(out.changes.iter());
-        let (Some(high), Some(trace)) = (self.diag.high_level(), self.high_trace.as_mut()) else {
+        let out = self.diag.step_vehicle(s);
+        self.flags = out.high_level_flags;
+        if !out.changes.is_empty() {
+            let changes = out.changes;
+            self.record(changes.iter());
+        }
+        if self.high_trace.is_none() {
             return Ok(());
-        };
-        let o = high.output();
+        }
+        match (self.high_row(), self.high_trace.as_mut()) {
+            (Some(row), Some(trace)) => trace.push(&row),
+            _ => Ok(()),
+        }
+    }
+
+    /// The high level's latest residuals, thresholds and estimates as a row of
+    /// [`RESIDUAL_TRACE`] (vehicle runs only).
+    pub fn high_row(&self) -> Option<[f64; 52]> {
+        let o = self.diag.high_level()?.output();
         let v = &o.values;
         let decision = match o.decision {
             Isolation::NoFault => 0.0,
@@ -426,13 +488,22 @@ impl DiagnosisRun {
         row[42] = v.yaw_rate_est;
         row[43] = decision;
         row[44] = self.open.len() as f64;
-        for (k, h) in out.high_level_flags.iter().enumerate() {
+        for (k, h) in self.flags.iter().enumerate() {
             row[45 + k] = f64::from(u8::from(*h));
         }
         row[49] = f64::from(u8::from(v.speed_ok));
         row[50] = f64::from(o.valid);
         row[51] = v.mass;
-        trace.push(&row)
+        Some(row)
+    }
+
+    /// Each motor's latest low-level residuals and thresholds as a row of [`LOWLEVEL_TRACE`],
+    /// with the motor's name (`fl`, ..., or `bench`).
+    pub fn low_rows(&self) -> impl Iterator<Item = (&'static str, [f64; 15])> + '_ {
+        self.low_names.iter().map(|name| {
+            let motor = MotorId::parse(name).unwrap_or(MotorId::Bench);
+            (*name, low_trace_row(self.diag.low_level(motor).output()))
+        })
     }
 
     /// The high-level residual trace (decimated copy for plots), vehicle runs only.
@@ -453,42 +524,49 @@ impl DiagnosisRun {
         for t in &mut self.low_traces {
             t.finish()?;
         }
-        let bench = self.diag.is_bench();
-        let matrix = self.diag.high_level().map(|h| h.matrix());
-        let events = self
-            .closed
+        Ok(self.events())
+    }
+
+    /// Every event so far (ended ones first, then those in progress, with `cleared_at =
+    /// null`), as `diagnosis.json` holds them.
+    pub fn events(&self) -> Vec<Event> {
+        self.closed
             .iter()
             .chain(&self.open)
-            .map(|e| {
-                let residuals = residual_names(e.residuals, bench)
-                    .map(str::to_string)
-                    .collect();
-                let (fault, candidates) = match e.fault {
-                    DiagnosedFault::Target(t) => (t.to_string(), None),
-                    DiagnosedFault::Unknown => (
-                        "unknown".to_string(),
-                        Some(
-                            matrix
-                                .map(|m| {
-                                    m.targets_of(e.candidates as u16)
-                                        .map(|t| t.to_string())
-                                        .collect()
-                                })
-                                .unwrap_or_default(),
-                        ),
-                    ),
-                };
-                Event {
-                    fault,
-                    tolerable: e.tolerable,
-                    detected_at: e.detected_at,
-                    cleared_at: e.cleared_at,
-                    residuals,
-                    candidates,
-                }
-            })
+            .map(|e| self.event(e))
+            .collect()
+    }
+
+    /// An event of the integrated diagnoser in the form of `diagnosis.json`.
+    fn event(&self, e: &DiagnosedEvent) -> Event {
+        let residuals = residual_names(e.residuals, self.diag.is_bench())
+            .map(str::to_string)
             .collect();
-        Ok(events)
+        let (fault, candidates) = match e.fault {
+            DiagnosedFault::Target(t) => (t.to_string(), None),
+            DiagnosedFault::Unknown => (
+                "unknown".to_string(),
+                Some(
+                    self.diag
+                        .high_level()
+                        .map(|h| {
+                            h.matrix()
+                                .targets_of(e.candidates as u16)
+                                .map(|t| t.to_string())
+                                .collect()
+                        })
+                        .unwrap_or_default(),
+                ),
+            ),
+        };
+        Event {
+            fault,
+            tolerable: e.tolerable,
+            detected_at: e.detected_at,
+            cleared_at: e.cleared_at,
+            residuals,
+            candidates,
+        }
     }
 }
 

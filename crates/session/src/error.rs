@@ -145,6 +145,66 @@ pub enum ErrorKind {
     /// A motor log's reader thread panicked.
     #[error("a motor log's reader thread panicked")]
     ReaderPanicked,
+    /// A log in memory ([`crate::memory::MemoryLog`]) whose columns differ in length.
+    #[error("{log}: channel `{channel}` has {len} values, `{first}` has {expected}")]
+    ColumnLength {
+        /// The log's name.
+        log: String,
+        /// The column that differs.
+        channel: String,
+        /// Its length.
+        len: usize,
+        /// The first column.
+        first: String,
+        /// The first column's length.
+        expected: usize,
+    },
+    /// A recording in memory without the log its kind needs.
+    #[error("{origin}: a {kind} recording needs {needed}")]
+    MissingLog {
+        /// What describes the recording (its `meta.toml`).
+        origin: String,
+        /// `vehicle` or `motor-bench`.
+        kind: &'static str,
+        /// The log it needs.
+        needed: &'static str,
+    },
+    /// A motor log or a motor step for a motor that this recording or diagnoser does not have.
+    #[error("{origin}: no motor {motor:?} in a {kind} recording (motors: {expected})")]
+    NoSuchMotor {
+        /// What describes the recording or diagnoser.
+        origin: String,
+        /// The name given.
+        motor: String,
+        /// `vehicle` or `motor-bench`.
+        kind: &'static str,
+        /// The names it has.
+        expected: &'static str,
+    },
+    /// A streamed sample whose time does not increase.
+    #[error("{stream}: time goes back or repeats, from {from} s to {to} s")]
+    TimeOrder {
+        /// Which stream (`vehicle`, `motor fl`, ...).
+        stream: String,
+        /// The previous sample's time, s.
+        from: f64,
+        /// This sample's time, s.
+        to: f64,
+    },
+    /// A streamed sample whose time is not a finite number.
+    #[error("{stream}: time `t` is {t}, not a finite number")]
+    BadTime {
+        /// Which stream (`vehicle`, `motor fl`, ...).
+        stream: String,
+        /// The time given.
+        t: f64,
+    },
+    /// A vehicle sample for a motor-bench diagnoser.
+    #[error("{origin}: a motor-bench diagnoser takes motor samples only (motor `bench`)")]
+    BenchHasNoVehicle {
+        /// What describes the diagnoser.
+        origin: String,
+    },
     /// The figures of a run cannot be drawn (the caller's [`crate::simulate::DrawFigures`]).
     #[error(transparent)]
     Figures(BoxError),

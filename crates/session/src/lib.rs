@@ -11,8 +11,11 @@
 //!   sample, with its residual traces and events; the `[diagnosis]` settings
 //!   ([`diagnose_run::configure`]);
 //! - [`collect`]: the run observer writing the traces and the recording, keeping plot columns;
-//! - [`replay`]: a recording folder's logs merged by time into live sample order, each log on
-//!   its own thread (motor low levels there too: [`replay::MotorLane`]);
+//! - [`replay`]: a recording's logs (files, or columns in memory: [`memory`]) merged by time
+//!   into live sample order, each log on its own thread (motor low levels there too:
+//!   [`replay::MotorLane`]);
+//! - [`stream`]: the same session fed one sample at a time by the caller's own loop (the
+//!   Python package's streaming `Diagnoser`), with a recording's conventions applied;
 //! - [`record`]: the logs of spec/channels.md (`--record`);
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md); [`score`]: its scoring rules;
 //! - [`output`], [`table`]: atomic output folders, trace tables;
@@ -23,11 +26,13 @@ pub mod diagnose;
 pub mod diagnose_run;
 pub mod diagnosis;
 mod error;
+pub mod memory;
 pub mod output;
 pub mod record;
 pub mod replay;
 pub mod score;
 pub mod simulate;
+pub mod stream;
 pub mod table;
 
 pub use error::{BoxError, Error, ErrorKind, MapProblem, Result, RowProblem, SettingError};

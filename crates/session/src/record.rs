@@ -71,7 +71,7 @@ impl Recorder {
     /// Appends one sample of motor number `index` (in the order given to [`Recorder::create`]).
     pub fn motor(&mut self, index: usize, s: &MotorSample) -> Result<()> {
         if let Some(log) = self.motors.get_mut(index) {
-            log.write_row(&[s.t, s.ia, s.ib, s.theta, s.omega_r, s.vd, s.vq])?;
+            log.write_row(&motor_row(s))?;
         }
         Ok(())
     }
@@ -95,4 +95,9 @@ pub fn vehicle_row(s: &VehicleSample) -> [f64; 15] {
         s.t, s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, o[0], o[1], o[2], o[3], c[0], c[1],
         c[2], c[3],
     ]
+}
+
+/// A motor sample as a row of [`MOTOR_COLUMNS`].
+pub fn motor_row(s: &MotorSample) -> [f64; 7] {
+    [s.t, s.ia, s.ib, s.theta, s.omega_r, s.vd, s.vq]
 }

@@ -9,10 +9,12 @@
 //! motor's [`MotorLane`] there (the low level, its trace); the merge on the caller's thread
 //! sees the vehicle rows and only what the lanes return, in the same time order.
 
+use crate::memory::MemoryLog;
 use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
 use crate::{Error, ErrorKind, MapProblem, Result, RowProblem};
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
@@ -25,16 +27,57 @@ const GAP_PERIODS: f64 = 1.5;
 /// log does not belong together).
 const MAX_GAP_SAMPLES: u64 = 10_000_000;
 
-/// A recording folder, opened.
+/// Where a log of a recording is: a file of any format of [`wheeldiag_logs`], or columns in
+/// memory (the Python package's arrays).
+#[derive(Clone, Debug)]
+pub enum LogInput {
+    /// A log file.
+    File(PathBuf),
+    /// A log in memory.
+    Memory(Arc<MemoryLog>),
+}
+
+impl LogInput {
+    /// A row stream over the log.
+    pub fn open(&self) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            LogInput::File(p) => log::open(p),
+            LogInput::Memory(m) => Ok(Box::new(m.source())),
+        }
+    }
+}
+
+/// A recording, opened: a folder of `spec/channels.md` ([`Recording::open`]) or logs in
+/// memory with their meta ([`Recording::from_memory`]).
 pub struct Recording {
-    /// The folder.
+    /// The folder (for a recording in memory: its meta's origin).
     pub dir: PathBuf,
+    /// What errors about the meta name: `DIR/meta.toml`, or the origin given.
+    pub meta_origin: String,
     /// `meta.toml`.
     pub meta: Meta,
     /// The vehicle log (vehicle recordings).
-    pub vehicle: Option<PathBuf>,
-    /// Motor logs: which motor, which file.
-    pub motors: Vec<(MotorId, PathBuf)>,
+    pub vehicle: Option<LogInput>,
+    /// Motor logs: which motor, which log.
+    pub motors: Vec<(MotorId, LogInput)>,
+}
+
+/// The motor of `name` in a recording of `kind`, or the error naming what it may be.
+pub fn motor_of(kind: ScenarioKind, name: &str, origin: &str) -> Result<MotorId> {
+    let (expected, ok) = match kind {
+        ScenarioKind::Vehicle => ("fl, fr, rl, rr", name != "bench"),
+        ScenarioKind::MotorBench => ("bench", name == "bench"),
+    };
+    match MotorId::parse(name) {
+        Some(m) if ok => Ok(m),
+        _ => Err(ErrorKind::NoSuchMotor {
+            origin: origin.to_string(),
+            motor: name.to_string(),
+            kind: kind.as_str(),
+            expected,
+        }
+        .into()),
+    }
 }
 
 fn find_log(dir: &Path, stem: &str) -> Option<PathBuf> {
@@ -88,21 +131,23 @@ impl Recording {
     pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
         let meta_path = dir.join("meta.toml");
         let text = crate::simulate::read_text(&meta_path)?;
+        let meta_origin = meta_path.display().to_string();
         let mut meta = parse_meta(&text).map_err(|error| ErrorKind::Scenario {
-            origin: meta_path.display().to_string(),
+            origin: meta_origin.clone(),
             error,
         })?;
         meta.channels.extend(map);
-        let vehicle = find_log(dir, "vehicle");
-        let motors: Vec<(MotorId, PathBuf)> = match meta.kind {
+        let vehicle = find_log(dir, "vehicle").map(LogInput::File);
+        let motors: Vec<(MotorId, LogInput)> = match meta.kind {
             ScenarioKind::Vehicle => Wheel::ALL
                 .iter()
                 .filter_map(|w| {
-                    find_log(dir, &format!("motor_{w}")).map(|p| (MotorId::Wheel(*w), p))
+                    find_log(dir, &format!("motor_{w}"))
+                        .map(|p| (MotorId::Wheel(*w), LogInput::File(p)))
                 })
                 .collect(),
             ScenarioKind::MotorBench => find_log(dir, "motor_bench")
-                .map(|p| (MotorId::Bench, p))
+                .map(|p| (MotorId::Bench, LogInput::File(p)))
                 .into_iter()
                 .collect(),
         };
@@ -117,6 +162,48 @@ impl Recording {
         }
         Ok(Recording {
             dir: dir.to_path_buf(),
+            meta_origin,
+            meta,
+            vehicle,
+            motors,
+        })
+    }
+
+    /// A recording of logs in memory, described by `meta` (from `meta_origin`, which errors
+    /// name): a vehicle recording needs `vehicle`, a bench recording the motor `bench`; motor
+    /// logs of motors its kind does not have are refused. Motors are replayed in wheel order.
+    pub fn from_memory(
+        meta: Meta,
+        meta_origin: &str,
+        vehicle: Option<MemoryLog>,
+        motors: Vec<(MotorId, MemoryLog)>,
+    ) -> Result<Self> {
+        let mut motors: Vec<(MotorId, LogInput)> = motors
+            .into_iter()
+            .map(|(id, m)| {
+                motor_of(meta.kind, id.as_str(), meta_origin)?;
+                Ok((id, LogInput::Memory(Arc::new(m))))
+            })
+            .collect::<Result<_>>()?;
+        motors.sort_by_key(|(id, _)| id.index());
+        let missing = |needed| ErrorKind::MissingLog {
+            origin: meta_origin.to_string(),
+            kind: meta.kind.as_str(),
+            needed,
+        };
+        let vehicle = match (meta.kind, vehicle) {
+            (ScenarioKind::Vehicle, None) => return Err(missing("a vehicle log").into()),
+            (ScenarioKind::MotorBench, Some(_)) => {
+                return Err(missing("no vehicle log, only the motor `bench`").into());
+            }
+            (_, v) => v.map(|v| LogInput::Memory(Arc::new(v))),
+        };
+        if meta.kind == ScenarioKind::MotorBench && motors.is_empty() {
+            return Err(missing("the motor log `bench`").into());
+        }
+        Ok(Recording {
+            dir: PathBuf::from(meta_origin),
+            meta_origin: meta_origin.to_string(),
             meta,
             vehicle,
             motors,
@@ -145,12 +232,13 @@ struct MappedLog<const N: usize> {
 
 impl<const N: usize> MappedLog<N> {
     fn open(
-        path: &Path,
+        input: &LogInput,
         ours: &[&str; N],
         channels: &BTreeMap<String, ChannelSource>,
         dt: Option<f64>,
     ) -> Result<Self, LogError> {
-        let src = log::open(path)?;
+        let src = input.open()?;
+        let path = src.path();
         let cols = src.columns();
         let mut map = Vec::with_capacity(ours.len());
         for name in ours {
@@ -286,11 +374,11 @@ pub struct ReplaySummary {
 /// Estimated number of rows of the recording's logs: (vehicle, per motor).
 pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
     let v = match &rec.vehicle {
-        Some(p) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some(p) => p.open()?.rows_hint().unwrap_or(0),
         None => 0,
     };
     let m = match rec.motors.first() {
-        Some((_, p)) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some((_, p)) => p.open()?.rows_hint().unwrap_or(0),
         None => 0,
     };
     Ok((v, m))
@@ -363,25 +451,33 @@ impl Producer for VehicleRows {
     }
 }
 
-/// A motor log: each row as a [`MotorSample`] (with the recording's voltage delay and Park
-/// convention applied) through the motor's lane.
-struct MotorRows<L> {
-    log: MappedLog<7>,
-    lane: L,
+/// A motor's rows as the diagnoser's samples: the recording's voltage delay and Park
+/// convention applied (`meta.toml`: `voltage_delay_samples`, `park`). A replay and the
+/// streaming diagnoser ([`crate::stream`]) turn rows into samples with this same code.
+#[derive(Clone, Debug)]
+pub struct MotorInput {
     delay: usize,
     voltages: VecDeque<(f64, f64)>,
     park_shift: f64,
-    samples: u64,
 }
 
-impl<L: MotorLane> Producer for MotorRows<L> {
-    type Item = (f64, L::Item);
+impl MotorInput {
+    /// The conversion that `meta` describes.
+    pub fn new(meta: &Meta) -> Self {
+        MotorInput {
+            delay: meta.voltage_delay_samples as usize,
+            voltages: VecDeque::new(),
+            park_shift: match meta.park {
+                ParkConvention::QOnA => 0.0,
+                ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
+            },
+        }
+    }
 
-    fn step(&mut self, out: &mut Vec<(f64, L::Item)>) -> Result<bool> {
-        let Some(r) = self.log.next()? else {
-            return Ok(false);
-        };
-        self.samples += 1;
+    /// The sample of one row (`t, ia, ib, theta, omega_r, vd, vq`, as in
+    /// [`MOTOR_COLUMNS`]).
+    #[inline]
+    pub fn sample(&mut self, r: &[f64; 7]) -> MotorSample {
         // Voltage delay: a drive that applies (vd, vq) `delay` samples after its row means the
         // voltage acting from row k's time is the one logged `delay` rows earlier.
         let (vd, vq) = if self.delay == 0 {
@@ -395,7 +491,7 @@ impl<L: MotorLane> Producer for MotorRows<L> {
                 (f64::NAN, f64::NAN)
             }
         };
-        let s = MotorSample {
+        MotorSample {
             t: r[0],
             ia: r[1],
             ib: r[2],
@@ -407,7 +503,27 @@ impl<L: MotorLane> Producer for MotorRows<L> {
             omega_r: r[4],
             vd,
             vq,
+        }
+    }
+}
+
+/// A motor log: each row as a [`MotorSample`] ([`MotorInput`]) through the motor's lane.
+struct MotorRows<L> {
+    log: MappedLog<7>,
+    lane: L,
+    input: MotorInput,
+    samples: u64,
+}
+
+impl<L: MotorLane> Producer for MotorRows<L> {
+    type Item = (f64, L::Item);
+
+    fn step(&mut self, out: &mut Vec<(f64, L::Item)>) -> Result<bool> {
+        let Some(r) = self.log.next()? else {
+            return Ok(false);
         };
+        self.samples += 1;
+        let s = self.input.sample(&r);
         if let Some(item) = self.lane.sample(&s)? {
             out.push((s.t, item));
         }
@@ -541,10 +657,6 @@ pub fn replay<L: MotorLane>(
         }),
         None => None,
     };
-    let park_shift = match rec.meta.park {
-        ParkConvention::QOnA => 0.0,
-        ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
-    };
     let motors = rec
         .motors
         .iter()
@@ -560,9 +672,7 @@ pub fn replay<L: MotorLane>(
                         rates.map(|r| 1.0 / r.motor_control),
                     )?,
                     lane,
-                    delay: rec.meta.voltage_delay_samples as usize,
-                    voltages: Default::default(),
-                    park_shift,
+                    input: MotorInput::new(&rec.meta),
                     samples: 0,
                 },
             ))

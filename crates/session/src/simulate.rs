@@ -163,6 +163,12 @@ pub fn write_meta(
     s: &Scenario,
     motor: &wheeldiag_sim::drive::MotorParams,
 ) -> Result<()> {
+    std::fs::write(dir.join("meta.toml"), meta_text(s, motor)?)?;
+    Ok(())
+}
+
+/// The text of a recording's `meta.toml` ([`write_meta`]).
+pub fn meta_text(s: &Scenario, motor: &wheeldiag_sim::drive::MotorParams) -> Result<String> {
     let mut doc = toml::Table::new();
     doc.insert("kind".into(), s.kind.as_str().into());
     doc.insert("scenario".into(), s.name.clone().into());
@@ -205,8 +211,7 @@ pub fn write_meta(
         env!("CARGO_PKG_VERSION"),
         toml::to_string(&doc)?
     );
-    std::fs::write(dir.join("meta.toml"), text)?;
-    Ok(())
+    Ok(text)
 }
 
 /// The result of [`run_in_memory`].
@@ -221,8 +226,17 @@ pub struct MemoryRun {
 
 /// Simulates and diagnoses `cfg`'s scenario without writing any file (tests, campaigns).
 pub fn run_in_memory(cfg: &SimulateConfig) -> Result<MemoryRun> {
+    run_keeping(cfg, None)
+}
+
+/// [`run_in_memory`], keeping full-rate copies of the run in the collector's
+/// [`Collector::kept`] if `keep` is `Some(motor_logs)` ([`Collector::keep_in_memory`]).
+pub fn run_keeping(cfg: &SimulateConfig, keep: Option<bool>) -> Result<MemoryRun> {
     let make = |trace: &TraceSpec<'_>| cfg.diagnosis_run(trace);
     let mut collector = Collector::new(&cfg.scenario, None, None, Some(&make), false)?;
+    if let Some(motor_logs) = keep {
+        collector.keep_in_memory(&cfg.scenario, motor_logs);
+    }
     let run = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
     let events = match &mut collector.diagnosis {

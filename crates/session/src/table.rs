@@ -48,6 +48,47 @@ impl Table {
         })
     }
 
+    /// A table in memory only, keeping every `stride`-th row however many arrive (no cap:
+    /// full-rate copies for a caller that asked for them, e.g. the Python package's `Run`).
+    pub fn in_memory(names: Vec<&'static str>, expected_rows: u64, stride: u64) -> Self {
+        let stride = stride.max(1);
+        let kept = names
+            .iter()
+            .map(|_| Vec::with_capacity((expected_rows / stride + 1) as usize))
+            .collect();
+        Table {
+            names,
+            csv: None,
+            csv_stride: 1,
+            keep_stride: stride,
+            rows: 0,
+            kept,
+        }
+    }
+
+    /// The column names.
+    pub fn names(&self) -> &[&'static str] {
+        &self.names
+    }
+
+    /// The kept copy of every column, in column order.
+    pub fn columns(&self) -> impl Iterator<Item = (&'static str, &[f64])> {
+        self.names
+            .iter()
+            .copied()
+            .zip(self.kept.iter().map(Vec::as_slice))
+    }
+
+    /// The kept copy of every column, by value, in column order.
+    pub fn into_columns(self) -> Vec<(&'static str, Vec<f64>)> {
+        self.names.into_iter().zip(self.kept).collect()
+    }
+
+    /// Rows pushed so far (kept or not).
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
     /// A table of no columns and no file, to stand in for one moved elsewhere for a while.
     pub fn empty() -> Self {
         Table {

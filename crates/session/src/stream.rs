@@ -1,0 +1,139 @@
+//! The diagnosis session fed one sample at a time by the caller's own loop (the Python
+//! package's `wheeldiag.Diagnoser`, inside a gym-electric-motor or CommonRoad simulation). It
+//! is the session a replay runs ([`crate::diagnose::DiagnosisSetup`], [`DiagnosisRun`]), with
+//! a recording's conventions applied to each motor row as a replay applies them
+//! ([`MotorInput`]: `park`, `voltage_delay_samples`), so that streaming a recording's rows in
+//! replay order (at one instant the vehicle sample first, then the motors in wheel order)
+//! gives the batch diagnosis, sample for sample. Unlike a replay it inserts nothing for gaps:
+//! what the caller steps is what the diagnoser sees. Times must increase per stream.
+
+use crate::diagnose::DiagnosisSetup;
+use crate::diagnose_run::{Change, DiagnosisRun, TraceSpec};
+use crate::diagnosis::{DiagnosisFile, Event};
+use crate::replay::{MotorInput, motor_of};
+use crate::{ErrorKind, Result};
+use wheeldiag_core::{MotorId, VehicleSample};
+use wheeldiag_sim::scenario::{Meta, ScenarioKind};
+
+/// A streaming diagnosis.
+pub struct StreamDiagnosis {
+    run: DiagnosisRun,
+    setup: DiagnosisSetup,
+    origin: String,
+    name: String,
+    inputs: [MotorInput; 4],
+    last_vehicle: f64,
+    last_motor: [f64; 4],
+}
+
+impl StreamDiagnosis {
+    /// The diagnosis that `meta` describes (as a recording's `meta.toml`); errors name
+    /// `origin`, the key and the line.
+    pub fn new(meta: &Meta, origin: &str) -> Result<Self> {
+        let setup = DiagnosisSetup::of(meta, origin)?;
+        let trace = TraceSpec {
+            dir: None,
+            vehicle_samples: 0,
+            motor_samples: 0,
+            motor_stride: 1,
+            traces: false,
+        };
+        let mut run = setup.diagnosis_run(&trace)?;
+        run.keep_changes();
+        let input = MotorInput::new(meta);
+        Ok(StreamDiagnosis {
+            run,
+            setup,
+            origin: origin.to_string(),
+            name: meta.scenario.clone().unwrap_or_else(|| "stream".into()),
+            inputs: [input.clone(), input.clone(), input.clone(), input],
+            last_vehicle: f64::NEG_INFINITY,
+            last_motor: [f64::NEG_INFINITY; 4],
+        })
+    }
+
+    /// Vehicle or motor bench.
+    pub fn kind(&self) -> ScenarioKind {
+        self.setup.kind
+    }
+
+    /// The setup (models, settings, rates).
+    pub fn setup(&self) -> &DiagnosisSetup {
+        &self.setup
+    }
+
+    /// The motor called `name` (`fl`, `fr`, `rl`, `rr` on a vehicle, `bench` on a bench), or
+    /// the error naming what it may be.
+    pub fn motor(&self, name: &str) -> Result<MotorId> {
+        motor_of(self.setup.kind, name, &self.origin)
+    }
+
+    /// Takes `t` as the stream's latest time if it is finite and later than `last`.
+    #[inline]
+    fn check_time(stream: impl FnOnce() -> String, last: &mut f64, t: f64) -> Result<()> {
+        if t > *last && t.is_finite() {
+            *last = t;
+            return Ok(());
+        }
+        let stream = stream();
+        Err(if t.is_finite() {
+            ErrorKind::TimeOrder {
+                stream,
+                from: *last,
+                to: t,
+            }
+        } else {
+            ErrorKind::BadTime { stream, t }
+        }
+        .into())
+    }
+
+    /// Diagnoses one vehicle sample (vehicle diagnosers only).
+    pub fn vehicle(&mut self, s: &VehicleSample) -> Result<()> {
+        if self.setup.kind == ScenarioKind::MotorBench {
+            return Err(ErrorKind::BenchHasNoVehicle {
+                origin: self.origin.clone(),
+            }
+            .into());
+        }
+        Self::check_time(|| "vehicle".to_string(), &mut self.last_vehicle, s.t)?;
+        self.run.vehicle_sample(s)
+    }
+
+    /// Diagnoses one row of `motor` (`t, ia, ib, theta, omega_r, vd, vq` as logged: `theta`
+    /// in the meta's Park convention, the voltages as the meta's delay says).
+    #[inline]
+    pub fn motor_row(&mut self, motor: MotorId, row: &[f64; 7]) -> Result<()> {
+        let slot = motor.index().min(3);
+        if let Some(last) = self.last_motor.get_mut(slot) {
+            Self::check_time(|| format!("motor {motor}"), last, row[0])?;
+        }
+        let Some(input) = self.inputs.get_mut(slot) else {
+            return Ok(());
+        };
+        let s = input.sample(row);
+        self.run.motor_sample(motor, &s)
+    }
+
+    /// Whether the last steps changed the diagnosis (changes wait for [`Self::take_changes`]).
+    #[inline]
+    pub fn has_changes(&self) -> bool {
+        self.run.has_changes()
+    }
+
+    /// The changes since the last call. On a vehicle, the integrated decision (seed paper
+    /// Table 6) over a motor's events is taken at the next vehicle step, so they appear there.
+    pub fn take_changes(&mut self) -> Vec<Change> {
+        self.run.take_changes()
+    }
+
+    /// Every event so far, sorted by `detected_at` (open ones with `cleared_at = null`).
+    pub fn events(&self) -> Vec<Event> {
+        DiagnosisFile::new(&self.name, 0.0, self.run.events()).events
+    }
+
+    /// The session (its residual rows: [`DiagnosisRun::high_row`], [`DiagnosisRun::low_rows`]).
+    pub fn run(&self) -> &DiagnosisRun {
+        &self.run
+    }
+}
