@@ -49,6 +49,7 @@ impl LogInput {
 
 /// A recording, opened: a folder of `spec/channels.md` ([`Recording::open`]) or logs in
 /// memory with their meta ([`Recording::from_memory`]).
+#[derive(Debug)]
 pub struct Recording {
     /// The folder (for a recording in memory: its meta's origin).
     pub dir: PathBuf,

@@ -137,3 +137,85 @@ impl StreamDiagnosis {
         &self.run
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::diagnose_in_memory;
+    use crate::memory::MemoryLog;
+    use crate::replay::Recording;
+    use crate::simulate::{SimulateConfig, meta_text, run_keeping};
+    use wheeldiag_sim::scenario::parse_meta;
+
+    const BENCH: &str = r#"
+name = "bench-ia"
+kind = "motor-bench"
+duration = 0.8
+seed = 3
+[bench]
+control = "torque"
+reference = [[0.0, 0.0], [0.1, 150.0]]
+speed = 150.0
+[[fault]]
+target = "motor.bench.current_a"
+kind = "offset"
+value = 100.0
+start = 0.5
+end = 0.7
+"#;
+
+    /// A live run, its logs replayed from memory, and the same rows streamed one by one all
+    /// give the same events.
+    #[test]
+    fn live_memory_replay_and_stream_agree() {
+        let cfg = SimulateConfig::from_text(BENCH, "bench").unwrap();
+        let mut run = run_keeping(&cfg, Some(true)).unwrap();
+        assert_eq!(run.diagnosis.events[0].fault, "motor.bench.current_a");
+        let kept = run.collector.kept.take().unwrap();
+        let log = kept.motors.into_iter().next().unwrap();
+        let columns: Vec<(String, Vec<f64>)> = log
+            .into_columns()
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), v))
+            .collect();
+        let rows = columns[0].1.len();
+        let meta = parse_meta(&meta_text(&cfg.scenario, &cfg.setup.motor).unwrap()).unwrap();
+
+        let mem = MemoryLog::new("motors[\"bench\"]", columns.clone()).unwrap();
+        let rec = Recording::from_memory(meta.clone(), "meta", None, vec![(MotorId::Bench, mem)])
+            .unwrap();
+        let (replayed, summary) = diagnose_in_memory(&rec).unwrap();
+        assert_eq!(summary.motor_samples, rows as u64);
+        assert_eq!(replayed.events, run.diagnosis.events);
+
+        let mut s = StreamDiagnosis::new(&meta, "meta").unwrap();
+        let motor = s.motor("bench").unwrap();
+        let mut began = 0;
+        for k in 0..rows {
+            let row: [f64; 7] = std::array::from_fn(|c| columns[c].1[k]);
+            s.motor_row(motor, &row).unwrap();
+            began += s.take_changes().iter().filter(|c| c.began).count();
+        }
+        assert_eq!(s.events(), run.diagnosis.events);
+        assert_eq!(began, run.diagnosis.events.len());
+        let last = columns[0].1[rows - 1];
+        let e = s.motor_row(motor, &[last, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(
+            e.unwrap_err()
+                .to_string()
+                .contains("time goes back or repeats")
+        );
+        assert!(s.motor("fl").is_err());
+        assert!(s.vehicle(&VehicleSample::missing(1.0)).is_err());
+    }
+
+    #[test]
+    fn a_recording_in_memory_needs_the_log_of_its_kind() {
+        let meta = parse_meta("kind = \"motor-bench\"\n").unwrap();
+        let e = Recording::from_memory(meta, "meta", None, vec![]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "meta: a motor-bench recording needs the motor log `bench`"
+        );
+    }
+}
