@@ -126,8 +126,10 @@ def simulate(scenario: Union[PathLike, str, Mapping[str, Any]], record: bool = F
     """Simulates and diagnoses one scenario, as ``wheeldiag simulate`` does.
 
     Args:
-        scenario: a scenario file's path, its TOML text, or a dict in the form of
-            spec/scenario.md (``{"name": ..., "duration": ..., "fault": [{...}]}``).
+        scenario: a scenario file's path (a ``str`` or ``os.PathLike``), its TOML text (a
+            ``str`` with a newline or an ``=``), or a dict in the form of spec/scenario.md
+            (``{"name": ..., "duration": ..., "fault": [{...}]}``; errors about a dict name
+            the key, without a line).
         record: also keep the motor logs (``Run.motors``) and the recording's meta
             (``Run.meta``), as ``--record`` writes them.
 
@@ -155,8 +157,9 @@ def diagnose(
     ``map`` as the CLI's ``--map`` (``{"yaw_rate": "YawRate_deg*0.0174533"}`` or a list of
     ``"OURS=THEIRS[*SCALE]"``). Or ``diagnose(vehicle=..., motors=..., meta=...)``: the logs as
     dicts of 1-D arrays or as pandas DataFrames with the same channel names (``motors`` keyed
-    by wheel name, ``"bench"`` on a bench; a frame indexed by ``t`` counts its index), and
-    ``meta`` as a dict in the form of meta.toml, a path to one or its TOML text. Both forms run
+    by wheel name, ``"bench"`` on a bench; a frame indexed by ``t`` counts its index; missing
+    samples are NaN), and ``meta`` as a dict in the form of meta.toml, a path to one or its TOML
+    text. Gaps in the time column are filled with missing samples, as in a file. Both forms run
     the CLI's replay and diagnosis in Rust with the GIL released, and give the same events.
 
     Raises:

@@ -59,9 +59,6 @@ def campaign(
 def presets() -> Dict[str, Dict[str, Any]]:
     """The built-in presets by kind and name, with every parameter's value, unit and source."""
 
-def wheels() -> List[str]:
-    """The wheel names in order: fl, fr, rl, rr."""
-
 class Diagnoser:
     """The streaming diagnoser: the integrated diagnoser of a vehicle (or the low level of one
     motor on a bench) fed one sample per call from your own simulation loop.

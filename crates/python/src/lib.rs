@@ -13,10 +13,9 @@ mod stream;
 use convert::{Source, columns_dict, serde_to_py, table_to_py, toml_to_py};
 use errors::Class;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 use std::path::PathBuf;
 use wheeldiag_campaign::exec::ExecOptions;
-use wheeldiag_core::MotorId;
 use wheeldiag_session::diagnose::diagnose_in_memory;
 use wheeldiag_session::diagnosis::DiagnosisFile;
 use wheeldiag_session::memory::MemoryLog;
@@ -369,15 +368,6 @@ fn presets(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(all)
 }
 
-/// The names of motors in wheel order (`fl`, `fr`, `rl`, `rr`).
-#[pyfunction]
-fn wheels(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
-    PyList::new(
-        py,
-        wheeldiag_core::Wheel::ALL.map(|w| MotorId::Wheel(w).as_str()),
-    )
-}
-
 /// wheeldiag's native module (pyo3): see the `wheeldiag` package.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -393,7 +383,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(diagnose_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(campaign, m)?)?;
     m.add_function(wrap_pyfunction!(presets, m)?)?;
-    m.add_function(wrap_pyfunction!(wheels, m)?)?;
     m.add_class::<stream::Diagnoser>()?;
     Ok(())
 }
