@@ -99,7 +99,7 @@ assert "e-class-sedan" in wheeldiag.presets()["vehicle"]
 print("wheeldiag", wheeldiag.__version__, "imports in a fresh venv")
 ')
 
-echo "== python check: the same into the test venv"
+echo "== python check: the same into the test venv (${SECONDS} s so far)"
 "$VENV/bin/pip" uninstall --quiet --yes wheeldiag >/dev/null 2>&1 || true
 install "$VENV/bin/python"
 
@@ -108,7 +108,7 @@ if [[ -z "${WHEELDIAG_BIN:-}" ]]; then
     export WHEELDIAG_BIN="$CARGO_TARGET_DIR/debug/wheeldiag"
 fi
 
-echo "== python check: pytest python/tests"
+echo "== python check: pytest python/tests (${SECONDS} s so far)"
 export MPLBACKEND=Agg MPLCONFIGDIR="$VENV/mplconfig" PYTHONDONTWRITEBYTECODE=1
 set +e
 (cd "$WORK" && timeout 900 "$VENV/bin/python" -m pytest -p no:cacheprovider -q \
@@ -119,4 +119,5 @@ if [[ $rc == 5 ]]; then
     echo "FAIL: python check: pytest collected no test" >&2
     exit 1
 fi
+echo "== python check: done in ${SECONDS} s (exit $rc)"
 exit $rc
