@@ -458,7 +458,7 @@ def test_campaign_returns_the_cli_metrics(repo, tmp_path, cli):
     want = load_json(tmp_path / "cli" / "metrics.json")
     got = wheeldiag.campaign(path, jobs=1)
     assert got == want
-    assert got["runs"] == 3
+    assert got["runs"] == 3 and "detection_rate" in got and got["schema"].startswith("wheeldiag.")
     with pytest.raises(wheeldiag.CampaignError, match="tiny-bad.toml"):
         bad = tmp_path / "tiny-bad.toml"
         bad.write_text(text.replace("runs = 3", "runs = -3"))
