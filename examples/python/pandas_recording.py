@@ -5,7 +5,8 @@ DataFrames, one channel a column, then diagnosed from the frames. Without an arg
 example makes its recording first: a short run of the seed paper's figure 5 (the rear-right
 drive loses 30 % of its torque at 5 s), recorded by ``wheeldiag.simulate(..., record=True)``
 and written out as CSV; or give any recording folder, e.g. one of ``wheeldiag simulate FILE
---record`` or of the foreign-plant harness (scripts/foreign/fixtures/gem-table4-ia-offset-25).
+--record`` or of the foreign-plant harness
+(crates/session/tests/fixtures/foreign/gem-table4-ia-offset-25).
 
     python examples/python/pandas_recording.py [RECORDING] [--duration 6.0]
 """

@@ -46,8 +46,7 @@ def test_pandas_recording_diagnoses_like_the_live_run():
 
 
 def test_pandas_recording_reads_a_foreign_fixture():
-    out = run_example(
-        "pandas_recording.py", str(REPO / "scripts/foreign/fixtures/gem-table4-ia-offset-25")
-    )
+    fixture = REPO / "crates/session/tests/fixtures/foreign/gem-table4-ia-offset-25"
+    out = run_example("pandas_recording.py", str(fixture))
     assert "motor.bench.current_a" in out
     assert "same as diagnosing the folder: True" in out

@@ -182,7 +182,7 @@ def test_diagnose_on_arrays_equals_diagnose_on_the_folder(which, vehicle_rec, be
         "vehicle": vehicle_rec[1] / "record",
         "bench": bench_rec[1] / "record",
         # d-on-a angles, a [motor] dead time: the meta's conventions apply to arrays too.
-        "gem-fixture": repo / "scripts/foreign/fixtures/gem-table4-ia-offset-25",
+        "gem-fixture": repo / "crates/session/tests/fixtures/foreign/gem-table4-ia-offset-25",
     }[which]
     folder = wheeldiag.diagnose(rec)
     assert folder["events"], "the recording has faults"

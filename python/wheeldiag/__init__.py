@@ -153,7 +153,9 @@ def diagnose(
     """Diagnoses a recording; returns the ``diagnosis.json`` dict (spec/diagnosis-output.md).
 
     Either ``diagnose(folder)``: a recording folder of spec/channels.md (``vehicle.csv``,
-    ``motor_W.csv`` or their Parquet / MDF4 forms, and ``meta.toml``), with an optional channel
+    ``motor_W.csv`` or their Parquet / MDF4 forms, and ``meta.toml``; also a logger's MDF4 file
+    of several channel groups holding the motors too, or a CAN log with a DBC named by the
+    meta's ``[can]`` table: docs/extensions/channels.md), with an optional channel
     ``map`` as the CLI's ``--map`` (``{"yaw_rate": "YawRate_deg*0.0174533"}`` or a list of
     ``"OURS=THEIRS[*SCALE]"``). Or ``diagnose(vehicle=..., motors=..., meta=...)``: the logs as
     dicts of 1-D arrays or as pandas DataFrames with the same channel names (``motors`` keyed

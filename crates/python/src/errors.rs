@@ -75,7 +75,9 @@ pub fn session(e: wheeldiag_session::Error, default: Class) -> PyErr {
         | ErrorKind::NoVehicleLog(_)
         | ErrorKind::NoMotorLog(_)
         | ErrorKind::ColumnLength { .. }
-        | ErrorKind::MissingLog { .. } => Class::Recording,
+        | ErrorKind::MissingLog { .. }
+        | ErrorKind::Can { .. }
+        | ErrorKind::ClockRate { .. } => Class::Recording,
         ErrorKind::TimeOrder { .. }
         | ErrorKind::BadTime { .. }
         | ErrorKind::BenchHasNoVehicle { .. } => Class::Sample,

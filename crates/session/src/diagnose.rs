@@ -174,7 +174,8 @@ impl MotorLane for Lane {
 fn split_lanes(collector: &mut Collector, rec: &Recording, truth: MotorTrace) -> Vec<Lane> {
     rec.motors
         .iter()
-        .map(|(motor, _)| {
+        .map(|m| {
+            let motor = &m.motor;
             let plot = collector
                 .motors
                 .get_mut(motor_slot(*motor))
@@ -235,8 +236,22 @@ fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scen
     }
 }
 
+/// Prior uncertainty of a recorded car's slip offsets (`radius.prior`) unless its meta.toml
+/// sets it: a data-sheet rolling radius is good to 0.1-0.5 %, and a tire may push at zero slip
+/// (`wheeldiag_core::residual::radius`); our own `--record` writes 0 (the plant's own radius).
+pub const RECORDING_RADIUS_PRIOR: f64 = 1e-3;
+
+/// The diagnoser settings a recording starts from, before its `[diagnosis]` table: the
+/// defaults, with the wheel radii taken as uncalibrated ([`RECORDING_RADIUS_PRIOR`]).
+pub fn recording_config() -> DiagnoserConfig {
+    let mut config = DiagnoserConfig::default();
+    config.high.residual.radius.prior = RECORDING_RADIUS_PRIOR;
+    config
+}
+
 /// The diagnoser that a recording's `meta.toml` describes: its presets resolved, its
-/// `[diagnosis]` table applied, its inverter (never the preset's: [`recording_motor_model`]).
+/// settings those of a recording ([`recording_config`]) with its `[diagnosis]` table applied,
+/// its inverter (never the preset's: [`recording_motor_model`]).
 #[derive(Clone, Copy, Debug)]
 pub struct DiagnosisSetup {
     /// Vehicle or motor bench.
@@ -262,7 +277,7 @@ impl DiagnosisSetup {
             resolve(&meta.vehicle, PresetKind::Vehicle).map_err(invalid)?;
         let motor: MotorParams = resolve(&meta.motor, PresetKind::Motor).map_err(invalid)?;
         let mut model = wheeldiag_sim::nominal::vehicle_model(&vehicle, &motor);
-        let mut config = DiagnoserConfig::default();
+        let mut config = recording_config();
         configure(&mut model, &mut config, &meta.diagnosis).map_err(|error| {
             ErrorKind::Settings {
                 origin: origin.to_string(),
@@ -340,7 +355,7 @@ pub fn diagnose_in_memory(rec: &Recording) -> Result<(DiagnosisFile, ReplaySumma
     let lanes: Vec<LowLevelLane> = rec
         .motors
         .iter()
-        .map(|(motor, _)| run.split_low_level(*motor))
+        .map(|m| run.split_low_level(m.motor))
         .collect();
     let (summary, lanes) = replay(rec, lanes, &mut RunFeed(&mut run))?;
     for lane in lanes {

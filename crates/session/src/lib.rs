@@ -11,9 +11,12 @@
 //!   sample, with its residual traces and events; the `[diagnosis]` settings
 //!   ([`diagnose_run::configure`]);
 //! - [`collect`]: the run observer writing the traces and the recording, keeping plot columns;
-//! - [`replay`]: a recording's logs (files, or columns in memory: [`memory`]) merged by time
-//!   into live sample order, each log on its own thread (motor low levels there too:
-//!   [`replay::MotorLane`]);
+//! - [`replay`]: a recording's logs merged by time into live sample order, each log on its own
+//!   thread (motor low levels there too: [`replay::MotorLane`]); each log a file or columns in
+//!   memory ([`replay::VehicleLog`], [`replay::LogInput`]; [`memory`]: the Python package's
+//!   arrays); the vehicle channels from a log, or from a CAN log with a DBC (`meta.toml`
+//!   `[can]`), a motor's from its own log or from the vehicle's MDF4 file
+//!   ([`replay::combined_motor_keys`]);
 //! - [`stream`]: the same session fed one sample at a time by the caller's own loop (the
 //!   Python package's streaming `Diagnoser`), with a recording's conventions applied;
 //! - [`record`]: the logs of spec/channels.md (`--record`);

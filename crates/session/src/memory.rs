@@ -1,6 +1,7 @@
 //! Logs held in memory: named columns of `f64` (the channels of `spec/channels.md`, or any
 //! names a `[channels]` map points at) that a replay reads as it reads a log file, row by row
-//! through [`wheeldiag_logs::RowSource`]. The Python package hands its numpy arrays and pandas
+//! through [`wheeldiag_logs::RowSource`], its channels looked up by name as in a file
+//! ([`MemoryLog::open_channels`]). The Python package hands its numpy arrays and pandas
 //! frames in this form, so that arrays and files go through the same replay and diagnose alike.
 
 use crate::{ErrorKind, Result};
@@ -67,24 +68,61 @@ impl MemoryLog {
             .map(Vec::as_slice)
     }
 
-    /// A row stream over this log (shared, not copied).
+    /// A row stream over all of this log's columns (shared, not copied).
     pub fn source(self: &Arc<Self>) -> MemorySource {
         MemorySource {
             log: Arc::clone(self),
+            columns: self.columns.clone(),
+            index: (0..self.columns.len()).collect(),
             next: 0,
         }
     }
+
+    /// A row stream of the channels a replay needs, by name, the time first, as
+    /// [`wheeldiag_logs::open_channels`] gives them from a file: the stream's columns are
+    /// exactly `time`, then `channels`; a channel that is not there is a
+    /// [`LogError::MissingChannel`] naming this log and the channels it has.
+    pub fn open_channels(
+        self: &Arc<Self>,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<MemorySource, LogError> {
+        let mut index = Vec::with_capacity(channels.len() + 1);
+        for name in std::iter::once(&time).chain(channels) {
+            let Some(i) = self.columns.iter().position(|c| c == name) else {
+                return Err(LogError::MissingChannel {
+                    path: self.name.clone(),
+                    channel: name.to_string(),
+                    present: self.columns.join(", "),
+                });
+            };
+            index.push(i);
+        }
+        Ok(MemorySource {
+            log: Arc::clone(self),
+            columns: std::iter::once(&time)
+                .chain(channels)
+                .map(|c| c.to_string())
+                .collect(),
+            index,
+            next: 0,
+        })
+    }
 }
 
-/// A [`RowSource`] reading a [`MemoryLog`].
+/// A [`RowSource`] reading some or all columns of a [`MemoryLog`].
 pub struct MemorySource {
     log: Arc<MemoryLog>,
+    /// The stream's column names.
+    columns: Vec<String>,
+    /// For each of them, its column in the log.
+    index: Vec<usize>,
     next: usize,
 }
 
 impl RowSource for MemorySource {
     fn columns(&self) -> &[String] {
-        &self.log.columns
+        &self.columns
     }
 
     fn next_row(&mut self, row: &mut [f64]) -> Result<bool, LogError> {
@@ -92,12 +130,14 @@ impl RowSource for MemorySource {
             return Ok(false);
         }
         let i = self.next;
-        for (slot, col) in row.iter_mut().zip(&self.log.data) {
-            *slot = match col.get(i) {
+        let mut slots = row.iter_mut();
+        for (slot, &c) in slots.by_ref().zip(&self.index) {
+            *slot = match self.log.data.get(c).and_then(|col| col.get(i)) {
                 Some(v) if v.is_finite() => *v,
                 _ => f64::NAN,
             };
         }
+        slots.for_each(|s| *s = f64::NAN);
         self.next += 1;
         Ok(true)
     }
@@ -137,6 +177,50 @@ mod tests {
         assert!(s.next_row(&mut row).unwrap());
         assert_eq!(row, [0.001, 2.0]);
         assert!(!s.next_row(&mut row).unwrap());
+    }
+
+    #[test]
+    fn channels_are_looked_up_by_name_in_the_order_asked() {
+        let log = Arc::new(
+            MemoryLog::new(
+                "motors[\"fl\"]",
+                vec![
+                    ("Ia".into(), vec![1.0, 2.0]),
+                    ("time".into(), vec![0.0, 0.001]),
+                    ("unused".into(), vec![9.0, 9.0]),
+                    ("Ib".into(), vec![-1.0, f64::NEG_INFINITY]),
+                ],
+            )
+            .unwrap(),
+        );
+        let mut s = log.open_channels("time", &["Ib", "Ia"]).unwrap();
+        assert_eq!(s.columns(), ["time", "Ib", "Ia"]);
+        assert_eq!(s.rows_hint(), Some(2));
+        assert_eq!(s.path(), Path::new("motors[\"fl\"]"));
+        let mut row = [0.0; 3];
+        assert!(s.next_row(&mut row).unwrap());
+        assert_eq!(row, [0.0, -1.0, 1.0]);
+        assert!(s.next_row(&mut row).unwrap());
+        assert_eq!(row[0], 0.001);
+        assert!(row[1].is_nan());
+        assert_eq!(row[2], 2.0);
+        assert!(!s.next_row(&mut row).unwrap());
+    }
+
+    #[test]
+    fn a_channel_not_in_memory_is_named_with_those_present() {
+        let log = Arc::new(
+            MemoryLog::new(
+                "vehicle",
+                vec![("t".into(), vec![0.0]), ("ax".into(), vec![0.0])],
+            )
+            .unwrap(),
+        );
+        let e = log.open_channels("t", &["ax", "ay"]).err().unwrap();
+        assert_eq!(
+            e.to_string(),
+            "vehicle: missing channel `ay` (channels present: t, ax)"
+        );
     }
 
     #[test]

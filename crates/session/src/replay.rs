@@ -1,9 +1,10 @@
-//! Replay of a recording folder (`spec/channels.md`): its logs, in any format of
-//! [`wheeldiag_logs`], streamed and merged by time into the sample order of a live run (at one
-//! instant the vehicle sample first, then the motors in wheel order), with the channel map and
-//! unit scales of `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser
-//! as missing (`NaN`) samples at the log's nominal rate, never interpolated; time that does not
-//! increase is an error naming the file and row.
+//! Replay of a recording (a folder of `spec/channels.md`, or logs in memory): its logs, in any
+//! format of [`wheeldiag_logs`] or as columns in memory ([`crate::memory`]), streamed and
+//! merged by time into the sample order of a live run (at one instant the vehicle sample first,
+//! then the motors in wheel order), with the channel map and unit scales of `meta.toml` and
+//! `--map` applied. Gaps and missing samples reach the diagnoser as missing (`NaN`) samples at
+//! the log's nominal rate, never interpolated; time that does not increase is an error naming
+//! the file (or the log in memory) and row.
 //!
 //! Threads: each log is read on its own thread, and each motor log's samples go through that
 //! motor's [`MotorLane`] there (the low level, its trace); the merge on the caller's thread
@@ -18,34 +19,17 @@ use std::sync::Arc;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
-use wheeldiag_logs::{self as log, Format, LogError, RowSource};
-use wheeldiag_sim::scenario::{ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta};
+use wheeldiag_logs::can::CanOptions;
+use wheeldiag_logs::{self as log, Alignment, Format, LogError, RowSource};
+use wheeldiag_sim::scenario::{
+    CanSpec, ChannelSource, Meta, ParkConvention, ScenarioKind, parse_meta,
+};
 
 /// A gap longer than this many nominal periods is filled with missing samples.
 const GAP_PERIODS: f64 = 1.5;
 /// At most this many missing samples are inserted for one gap (a longer one is an error: the
 /// log does not belong together).
 const MAX_GAP_SAMPLES: u64 = 10_000_000;
-
-/// Where a log of a recording is: a file of any format of [`wheeldiag_logs`], or columns in
-/// memory (the Python package's arrays).
-#[derive(Clone, Debug)]
-pub enum LogInput {
-    /// A log file.
-    File(PathBuf),
-    /// A log in memory.
-    Memory(Arc<MemoryLog>),
-}
-
-impl LogInput {
-    /// A row stream over the log.
-    pub fn open(&self) -> Result<Box<dyn RowSource>, LogError> {
-        match self {
-            LogInput::File(p) => log::open(p),
-            LogInput::Memory(m) => Ok(Box::new(m.source())),
-        }
-    }
-}
 
 /// A recording, opened: a folder of `spec/channels.md` ([`Recording::open`]) or logs in
 /// memory with their meta ([`Recording::from_memory`]).
@@ -58,9 +42,134 @@ pub struct Recording {
     /// `meta.toml`.
     pub meta: Meta,
     /// The vehicle log (vehicle recordings).
-    pub vehicle: Option<LogInput>,
-    /// Motor logs: which motor, which log.
-    pub motors: Vec<(MotorId, LogInput)>,
+    pub vehicle: Option<VehicleLog>,
+    /// The channel map of the vehicle log: `[channels]` (or `[can.channels]` for a CAN log)
+    /// and `--map`.
+    pub vehicle_channels: BTreeMap<String, ChannelSource>,
+    /// Motor logs, in wheel order.
+    pub motors: Vec<MotorLog>,
+}
+
+/// Where a recording's vehicle channels come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum VehicleLog {
+    /// A log file: `vehicle.{csv,parquet,mf4}`.
+    File(PathBuf),
+    /// A CAN log decoded with a DBC file (`[can]` in `meta.toml`,
+    /// `docs/extensions/channels.md`).
+    Can {
+        /// The CAN log (`.blf`, `.asc`, candump `.log`).
+        log: PathBuf,
+        /// The DBC file.
+        dbc: PathBuf,
+        /// Bus, message choice.
+        options: CanOptions,
+    },
+    /// Columns in memory (the Python package's arrays).
+    Memory(Arc<MemoryLog>),
+}
+
+impl VehicleLog {
+    /// The file the samples are read from (for a log in memory: its name).
+    pub fn path(&self) -> &Path {
+        match self {
+            VehicleLog::File(p) | VehicleLog::Can { log: p, .. } => p,
+            VehicleLog::Memory(m) => m.name(),
+        }
+    }
+
+    /// A row stream of the channels `time`, then `channels`, by their names in the log
+    /// ([`wheeldiag_logs::open_channels`], [`wheeldiag_logs::can::open`],
+    /// [`MemoryLog::open_channels`]).
+    pub fn open_channels(
+        &self,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            VehicleLog::File(path) => log::open_channels(path, time, channels),
+            VehicleLog::Can { log, dbc, options } => {
+                wheeldiag_logs::can::open(log, dbc, options, time, channels)
+            }
+            VehicleLog::Memory(m) => Ok(Box::new(m.open_channels(time, channels)?)),
+        }
+    }
+}
+
+/// Where a log of a recording is: a file of any format of [`wheeldiag_logs`], or columns in
+/// memory (the Python package's arrays).
+#[derive(Clone, Debug, PartialEq)]
+pub enum LogInput {
+    /// A log file.
+    File(PathBuf),
+    /// A log in memory.
+    Memory(Arc<MemoryLog>),
+}
+
+impl LogInput {
+    /// The file (for a log in memory: its name).
+    pub fn path(&self) -> &Path {
+        match self {
+            LogInput::File(p) => p,
+            LogInput::Memory(m) => m.name(),
+        }
+    }
+
+    /// A row stream over all of the log's columns (in an MDF4 file, its first channel group).
+    pub fn open(&self) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            LogInput::File(p) => log::open(p),
+            LogInput::Memory(m) => Ok(Box::new(m.source())),
+        }
+    }
+
+    /// A row stream of the channels `time`, then `channels`, by their names in the log (in an
+    /// MDF4 file across its channel groups: [`wheeldiag_logs::open_channels`]).
+    pub fn open_channels(
+        &self,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            LogInput::File(p) => log::open_channels(p, time, channels),
+            LogInput::Memory(m) => Ok(Box::new(m.open_channels(time, channels)?)),
+        }
+    }
+}
+
+/// One motor's log.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorLog {
+    /// Which motor.
+    pub motor: MotorId,
+    /// The log: the file `motor_W.EXT`, the vehicle's MDF4 file when that holds the motor's
+    /// channels, or columns in memory.
+    pub input: LogInput,
+    /// The names (channel-map keys) of our motor channels in that log, `t` first: those of
+    /// [`MOTOR_COLUMNS`] in a motor log; `ia_fl`, `ib_fl`, ... in a vehicle file
+    /// ([`combined_motor_keys`]).
+    pub keys: Vec<String>,
+}
+
+/// The channel names of motor `wheel` in a vehicle file that holds the motors too: our motor
+/// channel with the wheel's suffix, as the vehicle log names its wheel channels (`omega_fl`):
+/// `t`, `ia_fl`, `ib_fl`, `theta_fl`, `omega_r_fl`, `vd_fl`, `vq_fl`.
+pub fn combined_motor_keys(wheel: Wheel) -> Vec<String> {
+    MOTOR_COLUMNS
+        .iter()
+        .map(|c| {
+            if *c == "t" {
+                "t".to_string()
+            } else {
+                format!("{c}_{wheel}")
+            }
+        })
+        .collect()
+}
+
+/// The keys of a motor's own log: [`MOTOR_COLUMNS`].
+fn motor_keys() -> Vec<String> {
+    MOTOR_COLUMNS.iter().map(|c| c.to_string()).collect()
 }
 
 /// The motor of `name` in a recording of `kind`, or the error naming what it may be.
@@ -111,7 +220,10 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
         let known = VEHICLE_COLUMNS
             .iter()
             .chain(MOTOR_COLUMNS.iter())
-            .any(|c| *c == ours.trim());
+            .any(|c| *c == ours.trim())
+            || Wheel::ALL
+                .iter()
+                .any(|w| combined_motor_keys(*w).iter().any(|k| k == ours.trim()));
         if !known {
             return Err(bad(MapProblem::UnknownChannel(ours.to_string())).into());
         }
@@ -128,7 +240,8 @@ pub fn parse_map(entries: &[String]) -> Result<BTreeMap<String, ChannelSource>> 
 }
 
 impl Recording {
-    /// Opens the folder `dir`; `map` (from `--map`) overrides `meta.toml`'s `[channels]`.
+    /// Opens the folder `dir`; `map` (from `--map`) overrides `meta.toml`'s `[channels]` (and
+    /// `[can.channels]`).
     pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
         let meta_path = dir.join("meta.toml");
         let text = crate::simulate::read_text(&meta_path)?;
@@ -137,18 +250,55 @@ impl Recording {
             origin: meta_origin.clone(),
             error,
         })?;
-        meta.channels.extend(map);
-        let vehicle = find_log(dir, "vehicle").map(LogInput::File);
-        let motors: Vec<(MotorId, LogInput)> = match meta.kind {
-            ScenarioKind::Vehicle => Wheel::ALL
-                .iter()
-                .filter_map(|w| {
-                    find_log(dir, &format!("motor_{w}"))
-                        .map(|p| (MotorId::Wheel(*w), LogInput::File(p)))
-                })
-                .collect(),
-            ScenarioKind::MotorBench => find_log(dir, "motor_bench")
-                .map(|p| (MotorId::Bench, LogInput::File(p)))
+        meta.channels.extend(map.clone());
+        let (vehicle, vehicle_channels) = match &meta.can {
+            Some(can) => {
+                let (log, options) = can_log(dir, &meta_path, can)?;
+                let mut channels = can.channels.clone();
+                channels.extend(map);
+                let dbc = dir.join(&can.dbc);
+                (Some(VehicleLog::Can { log, dbc, options }), channels)
+            }
+            None => (
+                find_log(dir, "vehicle").map(VehicleLog::File),
+                meta.channels.clone(),
+            ),
+        };
+        let motor_log = |motor: MotorId, stem: String| {
+            find_log(dir, &stem).map(|path| MotorLog {
+                motor,
+                input: LogInput::File(path),
+                keys: motor_keys(),
+            })
+        };
+        let motors: Vec<MotorLog> = match meta.kind {
+            ScenarioKind::Vehicle => {
+                // A motor without its own log may be in the vehicle's MDF4 file.
+                let combined = match &vehicle {
+                    Some(VehicleLog::File(p)) if Format::of(p) == Some(Format::Mf4) => {
+                        Some((p.clone(), log::channel_names(p)?))
+                    }
+                    _ => None,
+                };
+                Wheel::ALL
+                    .iter()
+                    .filter_map(|w| {
+                        let id = MotorId::Wheel(*w);
+                        motor_log(id, format!("motor_{w}")).or_else(|| {
+                            let (path, names) = combined.as_ref()?;
+                            let keys = combined_motor_keys(*w);
+                            let ia = keys.get(1)?;
+                            let name = meta.channels.get(ia).map_or(ia.as_str(), |c| &c.name);
+                            names.iter().any(|n| n == name).then(|| MotorLog {
+                                motor: id,
+                                input: LogInput::File(path.clone()),
+                                keys,
+                            })
+                        })
+                    })
+                    .collect()
+            }
+            ScenarioKind::MotorBench => motor_log(MotorId::Bench, "motor_bench".into())
                 .into_iter()
                 .collect(),
         };
@@ -166,6 +316,7 @@ impl Recording {
             meta_origin,
             meta,
             vehicle,
+            vehicle_channels,
             motors,
         })
     }
@@ -173,20 +324,35 @@ impl Recording {
     /// A recording of logs in memory, described by `meta` (from `meta_origin`, which errors
     /// name): a vehicle recording needs `vehicle`, a bench recording the motor `bench`; motor
     /// logs of motors its kind does not have are refused. Motors are replayed in wheel order.
+    /// Every log goes through the meta's `[channels]` map, as a folder's files do; a `[can]`
+    /// table (a CAN log of the folder) is refused, the vehicle being in memory.
     pub fn from_memory(
         meta: Meta,
         meta_origin: &str,
         vehicle: Option<MemoryLog>,
         motors: Vec<(MotorId, MemoryLog)>,
     ) -> Result<Self> {
-        let mut motors: Vec<(MotorId, LogInput)> = motors
+        if meta.can.is_some() {
+            return Err(ErrorKind::Can {
+                meta: PathBuf::from(meta_origin),
+                message: "[can] names a CAN log of a recording folder, but this recording's \
+                    logs are in memory: map their columns with [channels]"
+                    .into(),
+            }
+            .into());
+        }
+        let mut motors: Vec<MotorLog> = motors
             .into_iter()
             .map(|(id, m)| {
                 motor_of(meta.kind, id.as_str(), meta_origin)?;
-                Ok((id, LogInput::Memory(Arc::new(m))))
+                Ok(MotorLog {
+                    motor: id,
+                    input: LogInput::Memory(Arc::new(m)),
+                    keys: motor_keys(),
+                })
             })
             .collect::<Result<_>>()?;
-        motors.sort_by_key(|(id, _)| id.index());
+        motors.sort_by_key(|m| m.motor.index());
         let missing = |needed| ErrorKind::MissingLog {
             origin: meta_origin.to_string(),
             kind: meta.kind.as_str(),
@@ -197,19 +363,78 @@ impl Recording {
             (ScenarioKind::MotorBench, Some(_)) => {
                 return Err(missing("no vehicle log, only the motor `bench`").into());
             }
-            (_, v) => v.map(|v| LogInput::Memory(Arc::new(v))),
+            (_, v) => v.map(|v| VehicleLog::Memory(Arc::new(v))),
         };
         if meta.kind == ScenarioKind::MotorBench && motors.is_empty() {
             return Err(missing("the motor log `bench`").into());
         }
+        let vehicle_channels = meta.channels.clone();
         Ok(Recording {
             dir: PathBuf::from(meta_origin),
             meta_origin: meta_origin.to_string(),
             meta,
             vehicle,
+            vehicle_channels,
             motors,
         })
     }
+}
+
+/// The CAN log of `[can]`: the one named, or the folder's only `.blf`, `.asc` or `.log` file.
+fn can_log(dir: &Path, meta_path: &Path, can: &CanSpec) -> Result<(PathBuf, CanOptions)> {
+    let bad = |message: String| ErrorKind::Can {
+        meta: meta_path.to_path_buf(),
+        message,
+    };
+    for key in can.channels.keys() {
+        if !VEHICLE_COLUMNS.iter().skip(1).any(|c| c == key) {
+            return Err(bad(format!(
+                "[can.channels] `{key}` is not a vehicle channel of spec/channels.md (CAN logs carry the vehicle channels)"
+            ))
+            .into());
+        }
+    }
+    let log = match &can.log {
+        Some(name) => dir.join(name),
+        None => {
+            let found: Vec<PathBuf> = std::fs::read_dir(dir)
+                .map_err(|source| ErrorKind::File {
+                    action: "read",
+                    path: dir.to_path_buf(),
+                    source,
+                })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file() && wheeldiag_logs::can::LogFormat::of(p).is_some())
+                .collect();
+            match found.as_slice() {
+                [one] => one.clone(),
+                [] => {
+                    return Err(bad(format!(
+                        "[can] names no `log`, and {} holds no .blf, .asc or .log file",
+                        dir.display()
+                    ))
+                    .into());
+                }
+                many => {
+                    let names: Vec<String> = many
+                        .iter()
+                        .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+                        .collect();
+                    return Err(bad(format!(
+                        "[can] names no `log`, and {} holds several CAN logs ({}): name one",
+                        dir.display(),
+                        names.join(", ")
+                    ))
+                    .into());
+                }
+            }
+        }
+    };
+    let options = CanOptions {
+        bus: can.bus,
+        clock: can.clock.clone(),
+    };
+    Ok((log, options))
 }
 
 /// Our channels of one row of a log with `N` channels (15 vehicle, 7 motor), index 0 = `t`.
@@ -232,35 +457,51 @@ struct MappedLog<const N: usize> {
 }
 
 impl<const N: usize> MappedLog<N> {
+    /// Opens a log by `open` (the time's name in the log, then the other channels' names) for
+    /// our channels `keys` (`N` of them, the time first), each through the channel map
+    /// `channels` (our name → the log's, scale, offset).
     fn open(
-        input: &LogInput,
-        ours: &[&str; N],
+        open: impl FnOnce(&str, &[&str]) -> Result<Box<dyn RowSource>, LogError>,
+        keys: &[String],
         channels: &BTreeMap<String, ChannelSource>,
         dt: Option<f64>,
     ) -> Result<Self, LogError> {
-        let src = input.open()?;
-        let path = src.path();
-        let cols = src.columns();
-        let mut map = Vec::with_capacity(ours.len());
-        for name in ours {
-            let (theirs, scale, offset) = match channels.get(*name) {
+        let mut names = Vec::with_capacity(keys.len());
+        let mut map = Vec::with_capacity(keys.len());
+        for (i, key) in keys.iter().enumerate() {
+            let (theirs, scale, offset) = match channels.get(key) {
                 Some(c) => (c.name.as_str(), c.scale, c.offset),
-                None => (*name, 1.0, 0.0),
+                None => (key.as_str(), 1.0, 0.0),
             };
-            let Some(i) = cols.iter().position(|c| c == theirs) else {
-                return Err(LogError::MissingChannel {
-                    path: path.to_path_buf(),
-                    channel: if theirs == *name {
-                        theirs.to_string()
-                    } else {
-                        format!("{theirs} (for {name})")
-                    },
-                    present: cols.join(", "),
-                });
-            };
+            names.push(theirs);
             map.push((i, scale, offset));
         }
-        let raw = vec![f64::NAN; cols.len()];
+        let (time, rest) = names.split_first().unwrap_or((&"t", &[]));
+        let opened = open(time, rest);
+        // A channel missing under a mapped name says which of ours it stands for.
+        let src = opened.map_err(|e| match e {
+            LogError::MissingChannel {
+                path,
+                channel,
+                present,
+            } => {
+                let ours = names
+                    .iter()
+                    .zip(keys)
+                    .find(|(n, k)| **n == channel && **k != channel)
+                    .map(|(_, k)| k.clone());
+                LogError::MissingChannel {
+                    path,
+                    channel: match ours {
+                        Some(k) => format!("{channel} (for {k})"),
+                        None => channel,
+                    },
+                    present,
+                }
+            }
+            other => other,
+        })?;
+        let raw = vec![f64::NAN; src.columns().len()];
         Ok(MappedLog {
             src,
             map,
@@ -360,7 +601,7 @@ pub trait SampleSink<I> {
 }
 
 /// What a replay read.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ReplaySummary {
     /// Vehicle samples fed (including inserted missing ones).
     pub vehicle_samples: u64,
@@ -368,6 +609,13 @@ pub struct ReplaySummary {
     pub motor_samples: u64,
     /// Samples flagged as missing or with missing channels.
     pub flagged: u64,
+    /// Channels of a log at a lower rate than its clock (a multi-group MDF4 file, a CAN log),
+    /// by their names in the log, with the samples in which each held its last value
+    /// (`docs/extensions/channels.md`, "Channels at different rates").
+    pub held: Vec<(String, u64)>,
+    /// What clocked the samples of each log whose channels came at several rates (a channel
+    /// group, a CAN message).
+    pub clocks: Vec<String>,
     /// Time of the last sample plus one period, s.
     pub duration: f64,
 }
@@ -375,11 +623,36 @@ pub struct ReplaySummary {
 /// Estimated number of rows of the recording's logs: (vehicle, per motor).
 pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
     let v = match &rec.vehicle {
-        Some(p) => p.open()?.rows_hint().unwrap_or(0),
+        Some(VehicleLog::File(p)) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some(VehicleLog::Memory(m)) => m.rows() as u64,
+        Some(can @ VehicleLog::Can { .. }) => {
+            let keys: Vec<String> = VEHICLE_COLUMNS.iter().map(|c| c.to_string()).collect();
+            MappedLog::<15>::open(
+                |time, rest| can.open_channels(time, rest),
+                &keys,
+                &rec.vehicle_channels,
+                None,
+            )?
+            .src
+            .rows_hint()
+            .unwrap_or(0)
+        }
         None => 0,
     };
     let m = match rec.motors.first() {
-        Some((_, p)) => p.open()?.rows_hint().unwrap_or(0),
+        Some(MotorLog {
+            input: LogInput::Memory(m),
+            ..
+        }) => m.rows() as u64,
+        Some(m) => MappedLog::<7>::open(
+            |time, rest| m.input.open_channels(time, rest),
+            &m.keys,
+            &rec.meta.channels,
+            None,
+        )?
+        .src
+        .rows_hint()
+        .unwrap_or(0),
         None => 0,
     };
     Ok((v, m))
@@ -393,12 +666,14 @@ const BATCH_ROWS: usize = 2048;
 const QUEUE: usize = 2;
 
 /// What a log's reader thread knows at the end of the log.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct LogEnd {
     samples: u64,
     flagged: u64,
     last_t: f64,
     dt: Option<f64>,
+    /// How the log's channels at different rates were put onto its clock, if they were.
+    alignment: Option<Alignment>,
 }
 
 /// From a reader thread to the merge, in log order.
@@ -424,6 +699,7 @@ fn log_end<const N: usize>(log: &MappedLog<N>, samples: u64) -> LogEnd {
         flagged: log.flagged,
         last_t: log.last_t,
         dt: log.dt,
+        alignment: log.src.alignment(),
     }
 }
 
@@ -646,29 +922,47 @@ pub fn replay<L: MotorLane>(
     }
     let channels = &rec.meta.channels;
     let rates = rec.meta.rates;
+    let vehicle_keys: Vec<String> = VEHICLE_COLUMNS.iter().map(|c| c.to_string()).collect();
     let vehicle = match &rec.vehicle {
-        Some(p) => Some(VehicleRows {
+        Some(v) => Some(VehicleRows {
             log: MappedLog::open(
-                p,
-                &VEHICLE_COLUMNS,
-                channels,
+                |time, rest| v.open_channels(time, rest),
+                &vehicle_keys,
+                &rec.vehicle_channels,
                 rates.map(|r| 1.0 / r.vehicle),
             )?,
             samples: 0,
         }),
         None => None,
     };
+    // The vehicle samples of a CAN log come at its clock message's rate, which must be the
+    // diagnoser's vehicle rate.
+    if let Some(v) = &vehicle
+        && let Some(a) = v.log.src.alignment()
+        && let Some(period) = a.period
+    {
+        let rate = rates.unwrap_or_default().vehicle;
+        if (period * rate - 1.0).abs() > 0.05 {
+            return Err(ErrorKind::ClockRate {
+                path: v.log.src.path().to_path_buf(),
+                clock: a.clock,
+                period,
+                rate,
+            }
+            .into());
+        }
+    }
     let motors = rec
         .motors
         .iter()
         .zip(lanes)
-        .map(|((id, p), lane)| {
+        .map(|(m, lane)| {
             Ok((
-                *id,
+                m.motor,
                 MotorRows {
                     log: MappedLog::open(
-                        p,
-                        &MOTOR_COLUMNS,
+                        |time, rest| m.input.open_channels(time, rest),
+                        &m.keys,
                         channels,
                         rates.map(|r| 1.0 / r.motor_control),
                     )?,
@@ -766,7 +1060,7 @@ fn merge<I: Send>(
         }
     }
     fn end<T>(s: &Stream<T>) -> Option<LogEnd> {
-        s.end
+        s.end.clone()
     }
     let ends: Vec<LogEnd> = vehicle
         .as_ref()
@@ -781,6 +1075,15 @@ fn merge<I: Send>(
         .map(|e| e.samples)
         .sum();
     summary.flagged = ends.iter().map(|e| e.flagged).sum();
+    summary.held = ends
+        .iter()
+        .filter_map(|e| e.alignment.as_ref())
+        .flat_map(|a| a.held.iter().cloned())
+        .collect();
+    summary.clocks = ends
+        .iter()
+        .filter_map(|e| e.alignment.as_ref().map(|a| a.clock.clone()))
+        .collect();
     let last_t = ends
         .iter()
         .map(|e| e.last_t)
@@ -797,4 +1100,101 @@ fn merge<I: Send>(
         _ => last_t,
     };
     Ok(summary)
+}
+
+#[cfg(test)]
+mod memory_tests {
+    use super::*;
+    use crate::diagnose::diagnose_in_memory;
+    use crate::simulate::{SimulateConfig, meta_text, run_keeping};
+
+    const BENCH: &str = r#"
+name = "bench-ia"
+kind = "motor-bench"
+duration = 0.8
+seed = 3
+[bench]
+control = "torque"
+reference = [[0.0, 0.0], [0.1, 150.0]]
+speed = 150.0
+[[fault]]
+target = "motor.bench.current_a"
+kind = "offset"
+value = 100.0
+start = 0.5
+end = 0.7
+"#;
+
+    /// Named columns, as a [`MemoryLog`] takes them.
+    type Columns = Vec<(String, Vec<f64>)>;
+
+    /// A bench run: its motor log's columns, its `meta.toml` text and its live events.
+    fn bench() -> (Columns, String, Vec<crate::diagnosis::Event>) {
+        let cfg = SimulateConfig::from_text(BENCH, "bench").unwrap();
+        let mut run = run_keeping(&cfg, Some(true)).unwrap();
+        let kept = run.collector.kept.take().unwrap();
+        let columns = kept
+            .motors
+            .into_iter()
+            .next()
+            .unwrap()
+            .into_columns()
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), v))
+            .collect();
+        let meta = meta_text(&cfg.scenario, &cfg.setup.motor).unwrap();
+        (columns, meta, run.diagnosis.events)
+    }
+
+    /// Columns in memory are looked up by name through `[channels]`, as a file's are: renamed,
+    /// in another order, one in mA with a scale, and a column no one asked for.
+    #[test]
+    fn memory_logs_go_through_the_channel_map() {
+        let (columns, meta, live) = bench();
+        let mut renamed: Columns = columns
+            .into_iter()
+            .rev()
+            .map(|(n, v)| match n.as_str() {
+                "ia" => ("PhaseA_mA".to_string(), v.iter().map(|x| x * 1e3).collect()),
+                "t" => ("time".to_string(), v),
+                _ => (n, v),
+            })
+            .collect();
+        renamed.push(("unused".into(), vec![0.0; renamed[0].1.len()]));
+        let meta = format!(
+            "{meta}\n[channels]\nt = \"time\"\nia = {{ name = \"PhaseA_mA\", scale = 1e-3 }}\n"
+        );
+        let meta = parse_meta(&meta).unwrap();
+        let mem = MemoryLog::new("motors[\"bench\"]", renamed.clone()).unwrap();
+        let rec = Recording::from_memory(meta.clone(), "meta", None, vec![(MotorId::Bench, mem)])
+            .unwrap();
+        assert_eq!(rows_hint(&rec).unwrap(), (0, renamed[0].1.len() as u64));
+        let (replayed, _) = diagnose_in_memory(&rec).unwrap();
+        assert_eq!(replayed.events.len(), live.len());
+        for (r, l) in replayed.events.iter().zip(&live) {
+            assert_eq!(r.fault, l.fault);
+            assert!((r.detected_at - l.detected_at).abs() < 1e-9, "{r:?} {l:?}");
+        }
+
+        // A mapped channel that is not there names the log, our channel and what it has.
+        renamed.retain(|(n, _)| n != "PhaseA_mA");
+        let mem = MemoryLog::new("motors[\"bench\"]", renamed).unwrap();
+        let rec = Recording::from_memory(meta, "meta", None, vec![(MotorId::Bench, mem)]).unwrap();
+        let e = diagnose_in_memory(&rec).unwrap_err().to_string();
+        assert!(
+            e.starts_with("motors[\"bench\"]: missing channel `PhaseA_mA (for ia)` (channels present: vq, vd, omega_r, theta, ib, time, unused)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_recording_in_memory_has_no_can_log() {
+        let (columns, meta, _) = bench();
+        let meta = parse_meta(&format!("{meta}\n[can]\ndbc = \"car.dbc\"\n")).unwrap();
+        let mem = MemoryLog::new("motors[\"bench\"]", columns).unwrap();
+        let e = Recording::from_memory(meta, "meta", None, vec![(MotorId::Bench, mem)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("meta: [can] names a CAN log"), "{e}");
+    }
 }
