@@ -396,7 +396,10 @@ mod tests {
             let (sc, _) = wheeldiag_session::simulate::scenario_from_text(&text, "run")
                 .unwrap_or_else(|e| panic!("{e}\n{text}"));
             let (lo, hi) = sc.driver.steer.range();
-            assert!(lo >= -MAX_STEER && hi <= MAX_STEER && hi - lo > 0.5, "{lo} {hi}");
+            assert!(
+                lo >= -MAX_STEER && hi <= MAX_STEER && hi - lo > 0.5,
+                "{lo} {hi}"
+            );
         }
     }
 }
