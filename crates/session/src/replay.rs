@@ -1,18 +1,21 @@
-//! Replay of a recording folder (`spec/channels.md`): its logs, in any format of
-//! [`wheeldiag_logs`], streamed and merged by time into the sample order of a live run (at one
-//! instant the vehicle sample first, then the motors in wheel order), with the channel map and
-//! unit scales of `meta.toml` and `--map` applied. Gaps and missing samples reach the diagnoser
-//! as missing (`NaN`) samples at the log's nominal rate, never interpolated; time that does not
-//! increase is an error naming the file and row.
+//! Replay of a recording (a folder of `spec/channels.md`, or logs in memory): its logs, in any
+//! format of [`wheeldiag_logs`] or as columns in memory ([`crate::memory`]), streamed and
+//! merged by time into the sample order of a live run (at one instant the vehicle sample first,
+//! then the motors in wheel order), with the channel map and unit scales of `meta.toml` and
+//! `--map` applied. Gaps and missing samples reach the diagnoser as missing (`NaN`) samples at
+//! the log's nominal rate, never interpolated; time that does not increase is an error naming
+//! the file (or the log in memory) and row.
 //!
 //! Threads: each log is read on its own thread, and each motor log's samples go through that
 //! motor's [`MotorLane`] there (the low level, its trace); the merge on the caller's thread
 //! sees the vehicle rows and only what the lanes return, in the same time order.
 
+use crate::memory::MemoryLog;
 use crate::record::{MOTOR_COLUMNS, VEHICLE_COLUMNS};
 use crate::{Error, ErrorKind, MapProblem, Result, RowProblem};
 use std::collections::{BTreeMap, VecDeque};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
 use wheeldiag_core::math::angle::wrap_2pi;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample, Wheel};
@@ -28,10 +31,14 @@ const GAP_PERIODS: f64 = 1.5;
 /// log does not belong together).
 const MAX_GAP_SAMPLES: u64 = 10_000_000;
 
-/// A recording folder, opened.
+/// A recording, opened: a folder of `spec/channels.md` ([`Recording::open`]) or logs in
+/// memory with their meta ([`Recording::from_memory`]).
+#[derive(Debug)]
 pub struct Recording {
-    /// The folder.
+    /// The folder (for a recording in memory: its meta's origin).
     pub dir: PathBuf,
+    /// What errors about the meta name: `DIR/meta.toml`, or the origin given.
+    pub meta_origin: String,
     /// `meta.toml`.
     pub meta: Meta,
     /// The vehicle log (vehicle recordings).
@@ -58,13 +65,74 @@ pub enum VehicleLog {
         /// Bus, message choice.
         options: CanOptions,
     },
+    /// Columns in memory (the Python package's arrays).
+    Memory(Arc<MemoryLog>),
 }
 
 impl VehicleLog {
-    /// The file the samples are read from.
+    /// The file the samples are read from (for a log in memory: its name).
     pub fn path(&self) -> &Path {
         match self {
             VehicleLog::File(p) | VehicleLog::Can { log: p, .. } => p,
+            VehicleLog::Memory(m) => m.name(),
+        }
+    }
+
+    /// A row stream of the channels `time`, then `channels`, by their names in the log
+    /// ([`wheeldiag_logs::open_channels`], [`wheeldiag_logs::can::open`],
+    /// [`MemoryLog::open_channels`]).
+    pub fn open_channels(
+        &self,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            VehicleLog::File(path) => log::open_channels(path, time, channels),
+            VehicleLog::Can { log, dbc, options } => {
+                wheeldiag_logs::can::open(log, dbc, options, time, channels)
+            }
+            VehicleLog::Memory(m) => Ok(Box::new(m.open_channels(time, channels)?)),
+        }
+    }
+}
+
+/// Where a log of a recording is: a file of any format of [`wheeldiag_logs`], or columns in
+/// memory (the Python package's arrays).
+#[derive(Clone, Debug, PartialEq)]
+pub enum LogInput {
+    /// A log file.
+    File(PathBuf),
+    /// A log in memory.
+    Memory(Arc<MemoryLog>),
+}
+
+impl LogInput {
+    /// The file (for a log in memory: its name).
+    pub fn path(&self) -> &Path {
+        match self {
+            LogInput::File(p) => p,
+            LogInput::Memory(m) => m.name(),
+        }
+    }
+
+    /// A row stream over all of the log's columns (in an MDF4 file, its first channel group).
+    pub fn open(&self) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            LogInput::File(p) => log::open(p),
+            LogInput::Memory(m) => Ok(Box::new(m.source())),
+        }
+    }
+
+    /// A row stream of the channels `time`, then `channels`, by their names in the log (in an
+    /// MDF4 file across its channel groups: [`wheeldiag_logs::open_channels`]).
+    pub fn open_channels(
+        &self,
+        time: &str,
+        channels: &[&str],
+    ) -> Result<Box<dyn RowSource>, LogError> {
+        match self {
+            LogInput::File(p) => log::open_channels(p, time, channels),
+            LogInput::Memory(m) => Ok(Box::new(m.open_channels(time, channels)?)),
         }
     }
 }
@@ -74,9 +142,10 @@ impl VehicleLog {
 pub struct MotorLog {
     /// Which motor.
     pub motor: MotorId,
-    /// The file: `motor_W.EXT`, or the vehicle's MDF4 file when that holds the motor's channels.
-    pub path: PathBuf,
-    /// The names (channel-map keys) of our motor channels in that file, `t` first: those of
+    /// The log: the file `motor_W.EXT`, the vehicle's MDF4 file when that holds the motor's
+    /// channels, or columns in memory.
+    pub input: LogInput,
+    /// The names (channel-map keys) of our motor channels in that log, `t` first: those of
     /// [`MOTOR_COLUMNS`] in a motor log; `ia_fl`, `ib_fl`, ... in a vehicle file
     /// ([`combined_motor_keys`]).
     pub keys: Vec<String>,
@@ -96,6 +165,29 @@ pub fn combined_motor_keys(wheel: Wheel) -> Vec<String> {
             }
         })
         .collect()
+}
+
+/// The keys of a motor's own log: [`MOTOR_COLUMNS`].
+fn motor_keys() -> Vec<String> {
+    MOTOR_COLUMNS.iter().map(|c| c.to_string()).collect()
+}
+
+/// The motor of `name` in a recording of `kind`, or the error naming what it may be.
+pub fn motor_of(kind: ScenarioKind, name: &str, origin: &str) -> Result<MotorId> {
+    let (expected, ok) = match kind {
+        ScenarioKind::Vehicle => ("fl, fr, rl, rr", name != "bench"),
+        ScenarioKind::MotorBench => ("bench", name == "bench"),
+    };
+    match MotorId::parse(name) {
+        Some(m) if ok => Ok(m),
+        _ => Err(ErrorKind::NoSuchMotor {
+            origin: origin.to_string(),
+            motor: name.to_string(),
+            kind: kind.as_str(),
+            expected,
+        }
+        .into()),
+    }
 }
 
 fn find_log(dir: &Path, stem: &str) -> Option<PathBuf> {
@@ -153,8 +245,9 @@ impl Recording {
     pub fn open(dir: &Path, map: BTreeMap<String, ChannelSource>) -> Result<Self> {
         let meta_path = dir.join("meta.toml");
         let text = crate::simulate::read_text(&meta_path)?;
+        let meta_origin = meta_path.display().to_string();
         let mut meta = parse_meta(&text).map_err(|error| ErrorKind::Scenario {
-            origin: meta_path.display().to_string(),
+            origin: meta_origin.clone(),
             error,
         })?;
         meta.channels.extend(map.clone());
@@ -174,8 +267,8 @@ impl Recording {
         let motor_log = |motor: MotorId, stem: String| {
             find_log(dir, &stem).map(|path| MotorLog {
                 motor,
-                path,
-                keys: MOTOR_COLUMNS.iter().map(|c| c.to_string()).collect(),
+                input: LogInput::File(path),
+                keys: motor_keys(),
             })
         };
         let motors: Vec<MotorLog> = match meta.kind {
@@ -198,7 +291,7 @@ impl Recording {
                             let name = meta.channels.get(ia).map_or(ia.as_str(), |c| &c.name);
                             names.iter().any(|n| n == name).then(|| MotorLog {
                                 motor: id,
-                                path: path.clone(),
+                                input: LogInput::File(path.clone()),
                                 keys,
                             })
                         })
@@ -220,6 +313,65 @@ impl Recording {
         }
         Ok(Recording {
             dir: dir.to_path_buf(),
+            meta_origin,
+            meta,
+            vehicle,
+            vehicle_channels,
+            motors,
+        })
+    }
+
+    /// A recording of logs in memory, described by `meta` (from `meta_origin`, which errors
+    /// name): a vehicle recording needs `vehicle`, a bench recording the motor `bench`; motor
+    /// logs of motors its kind does not have are refused. Motors are replayed in wheel order.
+    /// Every log goes through the meta's `[channels]` map, as a folder's files do; a `[can]`
+    /// table (a CAN log of the folder) is refused, the vehicle being in memory.
+    pub fn from_memory(
+        meta: Meta,
+        meta_origin: &str,
+        vehicle: Option<MemoryLog>,
+        motors: Vec<(MotorId, MemoryLog)>,
+    ) -> Result<Self> {
+        if meta.can.is_some() {
+            return Err(ErrorKind::Can {
+                meta: PathBuf::from(meta_origin),
+                message: "[can] names a CAN log of a recording folder, but this recording's \
+                    logs are in memory: map their columns with [channels]"
+                    .into(),
+            }
+            .into());
+        }
+        let mut motors: Vec<MotorLog> = motors
+            .into_iter()
+            .map(|(id, m)| {
+                motor_of(meta.kind, id.as_str(), meta_origin)?;
+                Ok(MotorLog {
+                    motor: id,
+                    input: LogInput::Memory(Arc::new(m)),
+                    keys: motor_keys(),
+                })
+            })
+            .collect::<Result<_>>()?;
+        motors.sort_by_key(|m| m.motor.index());
+        let missing = |needed| ErrorKind::MissingLog {
+            origin: meta_origin.to_string(),
+            kind: meta.kind.as_str(),
+            needed,
+        };
+        let vehicle = match (meta.kind, vehicle) {
+            (ScenarioKind::Vehicle, None) => return Err(missing("a vehicle log").into()),
+            (ScenarioKind::MotorBench, Some(_)) => {
+                return Err(missing("no vehicle log, only the motor `bench`").into());
+            }
+            (_, v) => v.map(|v| VehicleLog::Memory(Arc::new(v))),
+        };
+        if meta.kind == ScenarioKind::MotorBench && motors.is_empty() {
+            return Err(missing("the motor log `bench`").into());
+        }
+        let vehicle_channels = meta.channels.clone();
+        Ok(Recording {
+            dir: PathBuf::from(meta_origin),
+            meta_origin: meta_origin.to_string(),
             meta,
             vehicle,
             vehicle_channels,
@@ -305,10 +457,11 @@ struct MappedLog<const N: usize> {
 }
 
 impl<const N: usize> MappedLog<N> {
-    /// Opens `log` for our channels `keys` (`N` of them, the time first), each through the
-    /// channel map `channels` (our name → the log's, scale, offset).
+    /// Opens a log by `open` (the time's name in the log, then the other channels' names) for
+    /// our channels `keys` (`N` of them, the time first), each through the channel map
+    /// `channels` (our name → the log's, scale, offset).
     fn open(
-        log: &VehicleLog,
+        open: impl FnOnce(&str, &[&str]) -> Result<Box<dyn RowSource>, LogError>,
         keys: &[String],
         channels: &BTreeMap<String, ChannelSource>,
         dt: Option<f64>,
@@ -324,12 +477,7 @@ impl<const N: usize> MappedLog<N> {
             map.push((i, scale, offset));
         }
         let (time, rest) = names.split_first().unwrap_or((&"t", &[]));
-        let opened = match log {
-            VehicleLog::File(path) => log::open_channels(path, time, rest),
-            VehicleLog::Can { log, dbc, options } => {
-                wheeldiag_logs::can::open(log, dbc, options, time, rest)
-            }
-        };
+        let opened = open(time, rest);
         // A channel missing under a mapped name says which of ours it stands for.
         let src = opened.map_err(|e| match e {
             LogError::MissingChannel {
@@ -476,18 +624,28 @@ pub struct ReplaySummary {
 pub fn rows_hint(rec: &Recording) -> Result<(u64, u64)> {
     let v = match &rec.vehicle {
         Some(VehicleLog::File(p)) => log::open(p)?.rows_hint().unwrap_or(0),
+        Some(VehicleLog::Memory(m)) => m.rows() as u64,
         Some(can @ VehicleLog::Can { .. }) => {
             let keys: Vec<String> = VEHICLE_COLUMNS.iter().map(|c| c.to_string()).collect();
-            MappedLog::<15>::open(can, &keys, &rec.vehicle_channels, None)?
-                .src
-                .rows_hint()
-                .unwrap_or(0)
+            MappedLog::<15>::open(
+                |time, rest| can.open_channels(time, rest),
+                &keys,
+                &rec.vehicle_channels,
+                None,
+            )?
+            .src
+            .rows_hint()
+            .unwrap_or(0)
         }
         None => 0,
     };
     let m = match rec.motors.first() {
+        Some(MotorLog {
+            input: LogInput::Memory(m),
+            ..
+        }) => m.rows() as u64,
         Some(m) => MappedLog::<7>::open(
-            &VehicleLog::File(m.path.clone()),
+            |time, rest| m.input.open_channels(time, rest),
             &m.keys,
             &rec.meta.channels,
             None,
@@ -570,25 +728,33 @@ impl Producer for VehicleRows {
     }
 }
 
-/// A motor log: each row as a [`MotorSample`] (with the recording's voltage delay and Park
-/// convention applied) through the motor's lane.
-struct MotorRows<L> {
-    log: MappedLog<7>,
-    lane: L,
+/// A motor's rows as the diagnoser's samples: the recording's voltage delay and Park
+/// convention applied (`meta.toml`: `voltage_delay_samples`, `park`). A replay and the
+/// streaming diagnoser ([`crate::stream`]) turn rows into samples with this same code.
+#[derive(Clone, Debug)]
+pub struct MotorInput {
     delay: usize,
     voltages: VecDeque<(f64, f64)>,
     park_shift: f64,
-    samples: u64,
 }
 
-impl<L: MotorLane> Producer for MotorRows<L> {
-    type Item = (f64, L::Item);
+impl MotorInput {
+    /// The conversion that `meta` describes.
+    pub fn new(meta: &Meta) -> Self {
+        MotorInput {
+            delay: meta.voltage_delay_samples as usize,
+            voltages: VecDeque::new(),
+            park_shift: match meta.park {
+                ParkConvention::QOnA => 0.0,
+                ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
+            },
+        }
+    }
 
-    fn step(&mut self, out: &mut Vec<(f64, L::Item)>) -> Result<bool> {
-        let Some(r) = self.log.next()? else {
-            return Ok(false);
-        };
-        self.samples += 1;
+    /// The sample of one row (`t, ia, ib, theta, omega_r, vd, vq`, as in
+    /// [`MOTOR_COLUMNS`]).
+    #[inline]
+    pub fn sample(&mut self, r: &[f64; 7]) -> MotorSample {
         // Voltage delay: a drive that applies (vd, vq) `delay` samples after its row means the
         // voltage acting from row k's time is the one logged `delay` rows earlier.
         let (vd, vq) = if self.delay == 0 {
@@ -602,7 +768,7 @@ impl<L: MotorLane> Producer for MotorRows<L> {
                 (f64::NAN, f64::NAN)
             }
         };
-        let s = MotorSample {
+        MotorSample {
             t: r[0],
             ia: r[1],
             ib: r[2],
@@ -614,7 +780,27 @@ impl<L: MotorLane> Producer for MotorRows<L> {
             omega_r: r[4],
             vd,
             vq,
+        }
+    }
+}
+
+/// A motor log: each row as a [`MotorSample`] ([`MotorInput`]) through the motor's lane.
+struct MotorRows<L> {
+    log: MappedLog<7>,
+    lane: L,
+    input: MotorInput,
+    samples: u64,
+}
+
+impl<L: MotorLane> Producer for MotorRows<L> {
+    type Item = (f64, L::Item);
+
+    fn step(&mut self, out: &mut Vec<(f64, L::Item)>) -> Result<bool> {
+        let Some(r) = self.log.next()? else {
+            return Ok(false);
         };
+        self.samples += 1;
+        let s = self.input.sample(&r);
         if let Some(item) = self.lane.sample(&s)? {
             out.push((s.t, item));
         }
@@ -740,7 +926,7 @@ pub fn replay<L: MotorLane>(
     let vehicle = match &rec.vehicle {
         Some(v) => Some(VehicleRows {
             log: MappedLog::open(
-                v,
+                |time, rest| v.open_channels(time, rest),
                 &vehicle_keys,
                 &rec.vehicle_channels,
                 rates.map(|r| 1.0 / r.vehicle),
@@ -766,10 +952,6 @@ pub fn replay<L: MotorLane>(
             .into());
         }
     }
-    let park_shift = match rec.meta.park {
-        ParkConvention::QOnA => 0.0,
-        ParkConvention::DOnA => core::f64::consts::FRAC_PI_2,
-    };
     let motors = rec
         .motors
         .iter()
@@ -779,15 +961,13 @@ pub fn replay<L: MotorLane>(
                 m.motor,
                 MotorRows {
                     log: MappedLog::open(
-                        &VehicleLog::File(m.path.clone()),
+                        |time, rest| m.input.open_channels(time, rest),
                         &m.keys,
                         channels,
                         rates.map(|r| 1.0 / r.motor_control),
                     )?,
                     lane,
-                    delay: rec.meta.voltage_delay_samples as usize,
-                    voltages: Default::default(),
-                    park_shift,
+                    input: MotorInput::new(&rec.meta),
                     samples: 0,
                 },
             ))
@@ -920,4 +1100,101 @@ fn merge<I: Send>(
         _ => last_t,
     };
     Ok(summary)
+}
+
+#[cfg(test)]
+mod memory_tests {
+    use super::*;
+    use crate::diagnose::diagnose_in_memory;
+    use crate::simulate::{SimulateConfig, meta_text, run_keeping};
+
+    const BENCH: &str = r#"
+name = "bench-ia"
+kind = "motor-bench"
+duration = 0.8
+seed = 3
+[bench]
+control = "torque"
+reference = [[0.0, 0.0], [0.1, 150.0]]
+speed = 150.0
+[[fault]]
+target = "motor.bench.current_a"
+kind = "offset"
+value = 100.0
+start = 0.5
+end = 0.7
+"#;
+
+    /// Named columns, as a [`MemoryLog`] takes them.
+    type Columns = Vec<(String, Vec<f64>)>;
+
+    /// A bench run: its motor log's columns, its `meta.toml` text and its live events.
+    fn bench() -> (Columns, String, Vec<crate::diagnosis::Event>) {
+        let cfg = SimulateConfig::from_text(BENCH, "bench").unwrap();
+        let mut run = run_keeping(&cfg, Some(true)).unwrap();
+        let kept = run.collector.kept.take().unwrap();
+        let columns = kept
+            .motors
+            .into_iter()
+            .next()
+            .unwrap()
+            .into_columns()
+            .into_iter()
+            .map(|(n, v)| (n.to_string(), v))
+            .collect();
+        let meta = meta_text(&cfg.scenario, &cfg.setup.motor).unwrap();
+        (columns, meta, run.diagnosis.events)
+    }
+
+    /// Columns in memory are looked up by name through `[channels]`, as a file's are: renamed,
+    /// in another order, one in mA with a scale, and a column no one asked for.
+    #[test]
+    fn memory_logs_go_through_the_channel_map() {
+        let (columns, meta, live) = bench();
+        let mut renamed: Columns = columns
+            .into_iter()
+            .rev()
+            .map(|(n, v)| match n.as_str() {
+                "ia" => ("PhaseA_mA".to_string(), v.iter().map(|x| x * 1e3).collect()),
+                "t" => ("time".to_string(), v),
+                _ => (n, v),
+            })
+            .collect();
+        renamed.push(("unused".into(), vec![0.0; renamed[0].1.len()]));
+        let meta = format!(
+            "{meta}\n[channels]\nt = \"time\"\nia = {{ name = \"PhaseA_mA\", scale = 1e-3 }}\n"
+        );
+        let meta = parse_meta(&meta).unwrap();
+        let mem = MemoryLog::new("motors[\"bench\"]", renamed.clone()).unwrap();
+        let rec = Recording::from_memory(meta.clone(), "meta", None, vec![(MotorId::Bench, mem)])
+            .unwrap();
+        assert_eq!(rows_hint(&rec).unwrap(), (0, renamed[0].1.len() as u64));
+        let (replayed, _) = diagnose_in_memory(&rec).unwrap();
+        assert_eq!(replayed.events.len(), live.len());
+        for (r, l) in replayed.events.iter().zip(&live) {
+            assert_eq!(r.fault, l.fault);
+            assert!((r.detected_at - l.detected_at).abs() < 1e-9, "{r:?} {l:?}");
+        }
+
+        // A mapped channel that is not there names the log, our channel and what it has.
+        renamed.retain(|(n, _)| n != "PhaseA_mA");
+        let mem = MemoryLog::new("motors[\"bench\"]", renamed).unwrap();
+        let rec = Recording::from_memory(meta, "meta", None, vec![(MotorId::Bench, mem)]).unwrap();
+        let e = diagnose_in_memory(&rec).unwrap_err().to_string();
+        assert!(
+            e.starts_with("motors[\"bench\"]: missing channel `PhaseA_mA (for ia)` (channels present: vq, vd, omega_r, theta, ib, time, unused)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_recording_in_memory_has_no_can_log() {
+        let (columns, meta, _) = bench();
+        let meta = parse_meta(&format!("{meta}\n[can]\ndbc = \"car.dbc\"\n")).unwrap();
+        let mem = MemoryLog::new("motors[\"bench\"]", columns).unwrap();
+        let e = Recording::from_memory(meta, "meta", None, vec![(MotorId::Bench, mem)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("meta: [can] names a CAN log"), "{e}");
+    }
 }
