@@ -70,6 +70,21 @@ pub enum Command {
     Campaign(CampaignArgs),
     /// Choose thresholds and debounce from a campaign's runs without faults.
     Calibrate(CalibrateArgs),
+    /// Structural analysis of the diagnoser (docs/analysis.md): fault signatures of r1-r14 and
+    /// r_θ, detectability, isolability, MSO sets, proposed tests, the pairs that stay
+    /// non-isolable and why.
+    Analyze {
+        /// Also write analysis.txt, analysis.md and analysis.json into this folder (replaced
+        /// if it exists).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// What to print.
+        #[arg(long, value_enum, default_value = "text")]
+        format: AnalyzeFormat,
+        /// Largest number of MSO sets enumerated in one scope (a scope with more reports none).
+        #[arg(long, default_value_t = 2_000_000)]
+        mso_limit: usize,
+    },
     /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
     Presets {
         /// Show only this preset.
@@ -135,6 +150,17 @@ pub struct CalibrateArgs {
     /// Write the `[diagnosis]` table here (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// The output of `analyze --format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AnalyzeFormat {
+    /// Plain text.
+    Text,
+    /// JSON (schema `wheeldiag.analysis.v1`, for scripts: scripts/fdt_check.py).
+    Json,
+    /// Markdown, with the proposed tests' equations (docs/analysis.md).
+    Markdown,
 }
 
 /// A log format of `--format` (the formats of [`wheeldiag_logs::Format`]).
@@ -250,6 +276,11 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Campaign(args) => crate::campaign_cmd::campaign(args, cli.quiet),
         Command::Calibrate(args) => crate::campaign_cmd::calibrate(args, cli.quiet),
+        Command::Analyze {
+            out,
+            format,
+            mso_limit,
+        } => crate::analyze_cmd::analyze(out.as_deref(), format, mso_limit),
         Command::Presets { name } => {
             print!("{}", crate::presets_cmd::listing(name.as_deref())?);
             Ok(())

@@ -4,13 +4,15 @@
 //! - [`cli`]: arguments (clap) to validated configurations, dispatch, the output lines;
 //! - [`campaign_cmd`]: `campaign` (and `campaign merge`), `calibrate`;
 //! - [`progress`]: the campaign's progress bar;
-//! - [`presets_cmd`]: the listing of `presets`.
+//! - [`presets_cmd`]: the listing of `presets`;
+//! - [`analyze_cmd`]: `analyze`, the structural analysis (`wheeldiag-analyze`).
 //!
-//! Below it: `wheeldiag-campaign` (campaigns), `wheeldiag-report` (plots, the paper report),
+//! Below it: `wheeldiag-analyze` (the structural analysis), `wheeldiag-campaign` (campaigns), `wheeldiag-report` (plots, the paper report),
 //! `wheeldiag-session` (one run: simulate, diagnose a recording, traces, `diagnosis.json`),
 //! `wheeldiag-logs` (CSV / Parquet / MDF4), `wheeldiag-sim`, `wheeldiag-core`. Errors are
 //! typed in those crates and become `anyhow` errors here; `{e:#}` prints each with its causes.
 
+mod analyze_cmd;
 mod campaign_cmd;
 mod cli;
 mod presets_cmd;
