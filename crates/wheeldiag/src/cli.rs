@@ -85,6 +85,27 @@ pub enum Command {
         #[arg(long, default_value_t = 2_000_000)]
         mso_limit: usize,
     },
+    /// Write the diagnoser as an FMI Co-Simulation FMU for linux x86-64 (docs/fmu.md): the
+    /// `motor` unit (low level of one drive) or the `vehicle` unit (high level and Table 6).
+    Fmu {
+        /// Which unit.
+        #[arg(value_enum)]
+        unit: FmuUnit,
+        /// FMI version: 2 (FMI 2.0) or 3 (FMI 3.0).
+        #[arg(long, value_parser = clap::value_parser!(u8).range(2..=3))]
+        fmi: u8,
+        /// The FMU file to write (replaced atomically if it exists).
+        #[arg(long)]
+        out: PathBuf,
+        /// A recording's meta.toml whose [vehicle], [motor], [inverter], [diagnosis] and
+        /// [rates] give the parameter defaults (default: the presets).
+        #[arg(long)]
+        meta: Option<PathBuf>,
+        /// The compiled libwheeldiag_fmu.so (default: $WHEELDIAG_FMU_LIBRARY, else next to
+        /// this executable or in ../lib from it).
+        #[arg(long)]
+        library: Option<PathBuf>,
+    },
     /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
     Presets {
         /// Show only this preset.
@@ -147,6 +168,10 @@ pub struct CalibrateArgs {
     /// Worker threads; default: all cores.
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Fit the high-level thresholds' shapes (all their terms) to this quantile of the
+    /// fault-free sustained residuals first, then scale them to the false-alarm budget.
+    #[arg(long, value_name = "QUANTILE")]
+    pub fit: Option<f64>,
     /// Write the `[diagnosis]` table here (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -161,6 +186,15 @@ pub enum AnalyzeFormat {
     Json,
     /// Markdown, with the proposed tests' equations (docs/analysis.md).
     Markdown,
+}
+
+/// A unit of `fmu`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FmuUnit {
+    /// The low level of one drive, at the motor-control rate.
+    Motor,
+    /// The high level and the Table 6 integration, at the vehicle rate.
+    Vehicle,
 }
 
 /// A log format of `--format` (the formats of [`wheeldiag_logs::Format`]).
@@ -269,6 +303,19 @@ pub fn run(cli: Cli) -> Result<()> {
                     r.flagged,
                     report.seconds
                 );
+                if !r.clocks.is_empty() {
+                    let held: Vec<String> =
+                        r.held.iter().map(|(c, n)| format!("{c} in {n}")).collect();
+                    println!(
+                        "  clocked by {}; held between their samples: {}",
+                        r.clocks.join(", "),
+                        if held.is_empty() {
+                            "none".to_string()
+                        } else {
+                            held.join(", ")
+                        }
+                    );
+                }
                 print_events(&report.diagnosis);
                 println!("wrote {}", report.out.display());
             }
@@ -281,6 +328,41 @@ pub fn run(cli: Cli) -> Result<()> {
             format,
             mso_limit,
         } => crate::analyze_cmd::analyze(out.as_deref(), format, mso_limit),
+        Command::Fmu {
+            unit,
+            fmi,
+            out,
+            meta,
+            library,
+        } => {
+            let kind = match unit {
+                FmuUnit::Motor => wheeldiag_fmu::UnitKind::Motor,
+                FmuUnit::Vehicle => wheeldiag_fmu::UnitKind::Vehicle,
+            };
+            let version = if fmi == 2 {
+                wheeldiag_fmu::FmiVersion::V2
+            } else {
+                wheeldiag_fmu::FmiVersion::V3
+            };
+            let r = wheeldiag_fmu::package::make(
+                kind,
+                version,
+                meta.as_deref(),
+                library.as_deref(),
+                &out,
+            )?;
+            if !cli.quiet {
+                println!(
+                    "wrote {} (FMI {fmi}.0 Co-Simulation, {} unit: {} variables, {} parameters, {} bytes)",
+                    r.path.display(),
+                    kind.as_str(),
+                    r.variables,
+                    r.parameters,
+                    r.bytes
+                );
+            }
+            Ok(())
+        }
         Command::Presets { name } => {
             print!("{}", crate::presets_cmd::listing(name.as_deref())?);
             Ok(())
