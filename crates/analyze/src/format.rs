@@ -29,8 +29,15 @@ pub fn short(fault: &str) -> String {
     }
 }
 
+/// Display width of a label: combining marks (the dot of `ψ̇`) take no column.
+fn width(s: &str) -> usize {
+    s.chars()
+        .filter(|c| !('\u{0300}'..='\u{036F}').contains(c))
+        .count()
+}
+
 fn pad(s: &str, n: usize) -> String {
-    let len = s.chars().count();
+    let len = width(s);
     if len >= n {
         s.to_string()
     } else {
@@ -58,13 +65,13 @@ fn signature_table(a: &Analysis, md: bool) -> String {
             s,
             "{} {}",
             pad("", 10),
-            labels.iter().map(|l| pad(l, 5)).collect::<String>()
+            labels.iter().map(|l| pad(l, 6)).collect::<String>()
         );
         for r in &a.residuals {
             let cells: String = a
                 .faults
                 .iter()
-                .map(|f| pad(if r.faults.contains(f) { "X" } else { "." }, 5))
+                .map(|f| pad(if r.faults.contains(f) { "X" } else { "." }, 6))
                 .collect();
             let _ = writeln!(s, "{} {cells}", pad(&r.name, 10));
         }
@@ -303,22 +310,18 @@ fn render(a: &Analysis, model: Option<&Model>, md: bool) -> String {
     );
     let _ = writeln!(
         s,
-        "\nOne-way pairs of the implemented residuals (`A from B`: A is isolable from B, B not from A):\n"
+        "\nPairs the implemented residuals do not isolate ({} ordered pairs; `A from B`: A is \
+         not isolable from B), with the structural reason:\n",
+        a.implemented.not_isolable.len()
     );
-    let mut by: Vec<(String, Vec<String>)> = Vec::new();
-    for p in &a.implemented.one_way {
-        match by.iter_mut().find(|(k, _)| *k == p.from) {
-            Some((_, v)) => v.push(short(&p.fault)),
-            None => by.push((p.from.clone(), vec![short(&p.fault)])),
-        }
-    }
-    for (from, v) in &by {
+    for p in &a.implemented.not_isolable {
         let _ = writeln!(
             s,
-            "{} {} is not isolable from: {}",
+            "{} {} from {}: {}",
             if md { "-" } else { " " },
-            from,
-            v.join(", ")
+            p.fault,
+            p.from,
+            p.reason
         );
     }
     let _ = writeln!(

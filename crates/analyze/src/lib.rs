@@ -42,7 +42,28 @@
 //! model and of a fault signature matrix), [`tables`] (Tables 1-3 and 6 as implemented, checked
 //! against `wheeldiag_core::isolation::TABLE2` and `wheeldiag_core::lowlevel::PATTERNS`),
 //! [`selection`] (directed MSO search and set cover), [`analysis`] (all of it, per scope:
-//! the whole model, the vehicle log alone, each drive alone), [`format`] (text and markdown).
+//! the whole model, the vehicle log alone, each drive alone; its result in
+//! [`analysis::report`], the test selection per scope in `analysis/propose.rs`, the reasons a
+//! pair stays non-isolable in `analysis/reason.rs`), [`format`] (text and markdown; JSON is
+//! the serde form of [`Analysis`], with the model's structure for other tools).
+//!
+//! ## Module map
+//!
+//! | module | job |
+//! | --- | --- |
+//! | [`model`] | the model file: schema (`model/raw.rs`), per-wheel templates, validation with typed errors ([`ModelError`]) |
+//! | [`set`] | fixed-size bit sets of equations and unknowns |
+//! | [`structure`] | maximum matching, Dulmage-Mendelsohn decomposition, structural redundancy |
+//! | [`mso`] | all MSO sets of a set of equations, with a limit |
+//! | [`isolability`] | detectability and isolability of a model and of fault signatures |
+//! | [`tables`] | Tables 1-3 and 6 as implemented, against the core's |
+//! | [`selection`] | MSO sets through one equation, residual generators, weighted set cover |
+//! | [`analysis`] | the whole analysis and its serialisable result |
+//! | [`format`] | text and markdown |
+//!
+//! `wheeldiag analyze` (the CLI) prints it; `wheeldiag paper` puts it into the report
+//! (`wheeldiag_report::paper::analysis`); `scripts/analyze-check.sh` checks it against
+//! faultdiagnosistoolbox 0.12.5.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]

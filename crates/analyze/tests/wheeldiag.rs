@@ -23,6 +23,47 @@ fn the_analysis_of_the_diagnoser() {
             .iter()
             .any(|p| p.fault == "sensor.wheel_speed.rr" && p.from == "motor.rr.torque")
     );
+    // Each ordered pair the residuals do not isolate, with its reason: 64, all allowed by the
+    // model; a torque fault is not isolable from its wheel-speed sensor's fault (r1-r4 and its
+    // own r9-r12 see both), and the pairs no proposed test isolates say why.
+    let ni = &a.implemented.not_isolable;
+    assert_eq!(ni.len(), 64);
+    assert!(ni.iter().all(|p| p.model_allows && !p.residuals.is_empty()));
+    let Some(t) = ni
+        .iter()
+        .find(|p| p.fault == "motor.fl.torque" && p.from == "sensor.wheel_speed.fl")
+    else {
+        panic!("motor.fl.torque from sensor.wheel_speed.fl")
+    };
+    assert_eq!(t.residuals, ["r1", "r9"]);
+    assert!(
+        t.reason
+            .contains("is sensitive to sensor.wheel_speed.fl too"),
+        "{}",
+        t.reason
+    );
+    assert!(!t.tests.is_empty());
+    let Some(u) = ni
+        .iter()
+        .find(|p| p.fault == "motor.fl.torque" && p.from == "motor.fl.position")
+    else {
+        panic!("motor.fl.torque from motor.fl.position")
+    };
+    assert!(
+        u.tests.is_empty() && u.reason.contains("back-EMF"),
+        "{}",
+        u.reason
+    );
+    // The structure in the JSON: every equation, with its fault.
+    assert_eq!(a.model.structure.len(), 115);
+    assert_eq!(
+        a.model
+            .structure
+            .iter()
+            .filter(|e| e.fault.is_some())
+            .count(),
+        26
+    );
     // MSO sets: the vehicle log alone and each drive alone.
     let count = |name: &str| {
         a.scopes

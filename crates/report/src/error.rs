@@ -55,6 +55,12 @@ pub enum Error {
         /// The first file of that name.
         other: PathBuf,
     },
+    /// The diagnoser's structural model does not load (its section of the report).
+    #[error("the structural model of the diagnoser")]
+    AnalysisModel(#[from] wheeldiag_analyze::ModelError),
+    /// The structural analysis cannot run.
+    #[error("the structural analysis of the diagnoser")]
+    Analysis(#[from] wheeldiag_analyze::AnalysisError),
     /// No scenario to take the tire fit's vehicle from.
     #[error("no scenario to take the vehicle of the tire fit from")]
     NoVehicle,

@@ -1,6 +1,6 @@
-//! `wheeldiag analyze [--out DIR] [--format text|json|markdown] [--mso-limit N]`: the structural
-//! analysis of the diagnoser's model (`wheeldiag_analyze`), printed in one format and, with
-//! `--out`, written in all three.
+//! `wheeldiag analyze [--model FILE] [--out DIR] [--format text|json|markdown] [--mso-limit N]`:
+//! the structural analysis of the diagnoser's model (`wheeldiag_analyze`), printed in one
+//! format and, with `--out`, written in all three.
 
 use crate::cli::AnalyzeFormat;
 use anyhow::{Context, Result};
@@ -8,8 +8,16 @@ use std::path::Path;
 use wheeldiag_analyze::{Model, Options, analyze as run, format};
 
 /// Runs the analysis and prints it.
-pub fn analyze(out: Option<&Path>, fmt: AnalyzeFormat, mso_limit: usize) -> Result<()> {
-    let model = Model::wheeldiag()?;
+pub fn analyze(
+    model: Option<&Path>,
+    out: Option<&Path>,
+    fmt: AnalyzeFormat,
+    mso_limit: usize,
+) -> Result<()> {
+    let model = match model {
+        Some(path) => Model::load(path)?,
+        None => Model::wheeldiag()?,
+    };
     let opts = Options {
         mso_limit,
         ..Options::default()

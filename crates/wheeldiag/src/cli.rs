@@ -74,6 +74,10 @@ pub enum Command {
     /// r_θ, detectability, isolability, MSO sets, proposed tests, the pairs that stay
     /// non-isolable and why.
     Analyze {
+        /// A structural model file (TOML, the schema of crates/analyze/model/wheeldiag.toml;
+        /// default: that model, the diagnoser's, built in).
+        #[arg(long)]
+        model: Option<PathBuf>,
         /// Also write analysis.txt, analysis.md and analysis.json into this folder (replaced
         /// if it exists).
         #[arg(long)]
@@ -182,7 +186,8 @@ pub struct CalibrateArgs {
 pub enum AnalyzeFormat {
     /// Plain text.
     Text,
-    /// JSON (schema `wheeldiag.analysis.v1`, for scripts: scripts/fdt_check.py).
+    /// JSON (schema `wheeldiag.analysis.v1`, with the model's structure; read by
+    /// scripts/analyze/fdt_check.py).
     Json,
     /// Markdown, with the proposed tests' equations (docs/analysis.md).
     Markdown,
@@ -324,10 +329,11 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Campaign(args) => crate::campaign_cmd::campaign(args, cli.quiet),
         Command::Calibrate(args) => crate::campaign_cmd::calibrate(args, cli.quiet),
         Command::Analyze {
+            model,
             out,
             format,
             mso_limit,
-        } => crate::analyze_cmd::analyze(out.as_deref(), format, mso_limit),
+        } => crate::analyze_cmd::analyze(model.as_deref(), out.as_deref(), format, mso_limit),
         Command::Fmu {
             unit,
             fmi,

@@ -7,7 +7,8 @@
 //! - [`presets_cmd`]: the listing of `presets`;
 //! - [`analyze_cmd`]: `analyze`, the structural analysis (`wheeldiag-analyze`).
 //!
-//! Below it: `wheeldiag-analyze` (the structural analysis), `wheeldiag-campaign` (campaigns), `wheeldiag-report` (plots, the paper report),
+//! Below it: `wheeldiag-analyze` (the structural analysis), `wheeldiag-campaign` (campaigns),
+//! `wheeldiag-report` (plots, the paper report with the structural analysis),
 //! `wheeldiag-session` (one run: simulate, diagnose a recording, traces, `diagnosis.json`),
 //! `wheeldiag-logs` (CSV / Parquet / MDF4), `wheeldiag-sim`, `wheeldiag-core`. Errors are
 //! typed in those crates and become `anyhow` errors here; `{e:#}` prints each with its causes.

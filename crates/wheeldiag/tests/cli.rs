@@ -497,6 +497,12 @@ fn paper_writes_one_self_contained_page_and_each_runs_folder() {
     .unwrap();
     assert_eq!(diag["scenario"], "short-drive");
     assert!(out.join("short-drive/vehicle.png").is_file());
+    // The structural analysis section: the isolability matrix and each non-isolable pair.
+    assert!(html.contains("<h2 id=\"analysis\">"));
+    assert!(html.contains("The 64 ordered pairs the implemented residuals do not isolate"));
+    assert!(
+        html.contains("<code>motor.fl.torque</code></td><td><code>sensor.wheel_speed.fl</code>")
+    );
 
     // A bad scenario in the folder: fails naming the file, leaves no report and no partial folder.
     write(
@@ -876,5 +882,68 @@ fn without_the_parquet_feature_a_parquet_recording_is_refused_by_name() {
         "{err}"
     );
     assert!(err.contains("not available in this build"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn analyze_prints_json_with_the_structure_and_writes_its_folder() {
+    let dir = scratch("analyze");
+    let out = dir.join("analysis");
+    let o = wheeldiag(&[
+        "analyze",
+        "--format",
+        "json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(a["schema"], "wheeldiag.analysis.v1");
+    assert_eq!(a["model"]["structure"].as_array().unwrap().len(), 115);
+    assert_eq!(
+        a["implemented"]["not_isolable"].as_array().unwrap().len(),
+        64
+    );
+    assert_eq!(a["implemented"]["matrix"]["counts"]["one_way"], 64);
+    for f in ["analysis.txt", "analysis.md", "analysis.json"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let text = std::fs::read_to_string(out.join("analysis.txt")).unwrap();
+    assert!(text.contains("motor.fl.torque from sensor.wheel_speed.fl: every residual sensitive"));
+    // docs/analysis.md is this markdown, below its header.
+    let md = std::fs::read_to_string(out.join("analysis.md")).unwrap();
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/analysis.md"
+    ))
+    .unwrap();
+    let Some((_, body)) = doc.split_once("-->\n\n") else {
+        panic!("docs/analysis.md: no header comment")
+    };
+    assert!(
+        body == md,
+        "docs/analysis.md is stale: wheeldiag analyze --format markdown (see its header)"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn analyze_names_a_bad_model_file_and_its_entry() {
+    let dir = scratch("analyze-bad");
+    let missing = dir.join("none.toml");
+    let o = wheeldiag(&["analyze", "--model", missing.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("none.toml"), "{err}");
+    let bad = write(
+        &dir,
+        "bad.toml",
+        "name = \"x\"\ndescription = \"y\"\ncolour = 1\n",
+    );
+    let o = wheeldiag(&["analyze", "--model", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("bad.toml") && err.contains("colour"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

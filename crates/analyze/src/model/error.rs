@@ -5,6 +5,14 @@
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModelError {
+    /// The file cannot be read.
+    #[error("cannot read {file}: {source}")]
+    Read {
+        /// The file's name.
+        file: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
     /// The file is not valid TOML or not of the schema (unknown keys are errors).
     #[error("{file}: {source}")]
     Toml {

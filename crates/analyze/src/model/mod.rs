@@ -149,6 +149,16 @@ impl Model {
         Model::parse(WHEELDIAG_TOML, "model/wheeldiag.toml")
     }
 
+    /// Reads and validates the model file `path` (of the schema of [`WHEELDIAG_TOML`]).
+    pub fn load(path: &std::path::Path) -> Result<Model, ModelError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
+            file: file.clone(),
+            source,
+        })?;
+        Model::parse(&text, &file)
+    }
+
     /// Reads and validates a model file's text (`file` names it in errors).
     pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
         let raw: RawModel = toml::from_str(text).map_err(|source| ModelError::Toml {

@@ -7,8 +7,11 @@
 //! diagnosed events of `diagnosis.json`, a verdict per fault by the scoring rules of
 //! `spec/diagnosis-output.md` ([`wheeldiag_session::score`]) and the run's figures; at the top
 //! a summary table, the seed paper's Tables 1, 2, 3 and 6 as the diagnoser holds them
-//! ([`tables`]) and figure 2, the tire fit ([`tirefit`]). `OUT` appears whole or not at all.
+//! ([`tables`]), the structural analysis of `wheeldiag analyze` (signatures, isolability with
+//! each non-isolable pair's reason, MSO sets, proposed tests: [`analysis`]) and figure 2, the
+//! tire fit ([`tirefit`]). `OUT` appears whole or not at all.
 
+pub mod analysis;
 pub mod tables;
 pub mod tirefit;
 
@@ -206,6 +209,7 @@ struct PageView {
     table2: tables::MarkTable,
     table3: tables::MarkTable,
     table6: Vec<tables::Table6View>,
+    analysis: analysis::AnalysisView,
     tire_label: String,
     tire_rows: Vec<tirefit::FitRow>,
     tire_figures: Vec<String>,
@@ -481,6 +485,7 @@ pub fn execute(cfg: &PaperConfig, mut progress: impl FnMut(&str)) -> Result<Pape
         table2: tables::table2(),
         table3: tables::table3(),
         table6: tables::table6(),
+        analysis: analysis::diagnoser()?,
         tire_label,
         tire_rows: fit.rows,
         tire_figures: fit.figures.iter().map(|p| data_uri(p)).collect(),
