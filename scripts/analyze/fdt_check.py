@@ -11,6 +11,8 @@ same structural model in faultdiagnosistoolbox (a MatrixStruc model: one row per
   `scopes[].equation_ids`);
 - the isolability matrix of the implemented residuals r1-r14 and r_theta (IsolabilityAnalysisArrs
   on the residuals' equation sets), and with each proposal's added tests;
+- Table 2 alone (the paper's 13 columns, the core's 14) as a fault signature matrix
+  (IsolabilityAnalysisFSM): its one-way pairs;
 - the number of MSO sets of every scope whose count wheeldiag enumerated, up to
   --mso-max (the vehicle scope's 298 469 sets take the toolbox some seconds).
 
@@ -143,6 +145,18 @@ def main():
         t += [np.array([index[e] for e in test["equations"]]) for test in p["tests"]]
         compare(f"isolability, proposal {p['scope']} ({len(p['implemented'])} residuals + "
                 f"{len(p['tests'])} tests)", p["with_tests"]["isolable"], model.IsolabilityAnalysisArrs(t))
+
+    # Table 2 alone as a fault signature matrix (IsolabilityAnalysisFSM): the issue's 42 one-way
+    # pairs of the paper's 13 columns.
+    for which in ("paper", "core"):
+        m = a["table2"][f"{which}_matrix"]
+        im = model.IsolabilityAnalysisFSM(np.array(m["rows"]))
+        k = len(m["columns"])
+        one_way = sum(1 for i in range(k) for j in range(i) if im[i][j] != im[j][i])
+        ours = a["table2"][which]["one_way"]
+        bad = [] if one_way == ours else [f"one-way pairs: wheeldiag {ours}, toolbox {one_way}"]
+        report(f"Table 2 ({which}, {k} columns) as a fault signature matrix", bad,
+               f"{one_way} pairs isolable one way only")
 
     # A negative control: one flipped cell must be reported (else the comparison checks nothing).
     flipped = [row[:] for row in a["implemented"]["matrix"]["isolable"]]

@@ -354,6 +354,8 @@ pub fn analyze(model: &Model, opts: &Options) -> Result<Analysis, AnalysisError>
         table2: Table2Pairs {
             paper: isolability::of_signatures(&pr, pt.len()).counts(),
             core: isolability::of_signatures(&cr, ct.len()).counts(),
+            paper_matrix: SignatureMatrix::of(&pt, &pr),
+            core_matrix: SignatureMatrix::of(&ct, &cr),
         },
         scopes: scope_infos,
         proposals,

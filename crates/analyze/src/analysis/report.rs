@@ -128,13 +128,45 @@ pub struct NotIsolable {
     pub reason: String,
 }
 
-/// One-way pairs of the core's Table 2 as a fault signature matrix.
+/// Table 2 (r1-r12) alone as a fault signature matrix, the paper's and the core's, with their
+/// pair counts.
 #[derive(Clone, Debug, Serialize)]
 pub struct Table2Pairs {
     /// The paper's 13 columns.
     pub paper: PairCounts,
     /// [`wheeldiag_core::isolation::TABLE2`]'s 14 columns (the steering angle added).
     pub core: PairCounts,
+    /// The paper's matrix.
+    pub paper_matrix: SignatureMatrix,
+    /// The core's matrix.
+    pub core_matrix: SignatureMatrix,
+}
+
+/// A fault signature matrix: `rows[r][c]` is 1 when residual `r` is sensitive to fault column
+/// `c`.
+#[derive(Clone, Debug, Serialize)]
+pub struct SignatureMatrix {
+    /// Fault targets of the columns (a Table 2 column per target).
+    pub columns: Vec<String>,
+    /// One row per residual r1-r12.
+    pub rows: Vec<Vec<u8>>,
+}
+
+impl SignatureMatrix {
+    /// The matrix of per-residual fault masks `rows` over `columns`.
+    pub fn of(columns: &[wheeldiag_core::id::FaultTarget], rows: &[u32]) -> SignatureMatrix {
+        SignatureMatrix {
+            columns: columns.iter().map(ToString::to_string).collect(),
+            rows: rows
+                .iter()
+                .map(|m| {
+                    (0..columns.len())
+                        .map(|c| u8::from(m & (1 << c) != 0))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
 }
 
 /// MSO sets of a scope.
