@@ -44,7 +44,7 @@
 //! [`selection`] (directed MSO search and set cover), [`analysis`] (all of it, per scope:
 //! the whole model, the vehicle log alone, each drive alone; its result in
 //! [`analysis::report`], the test selection per scope in `analysis/propose.rs`, the reasons a
-//! pair stays non-isolable in `analysis/reason.rs`), [`format`] (text and markdown; JSON is
+//! pair stays non-isolable in `analysis/reason.rs`), [`format`](mod@format) (text and markdown; JSON is
 //! the serde form of [`Analysis`], with the model's structure for other tools).
 //!
 //! ## Module map
@@ -59,7 +59,7 @@
 //! | [`tables`] | Tables 1-3 and 6 as implemented, against the core's |
 //! | [`selection`] | MSO sets through one equation, residual generators, weighted set cover |
 //! | [`analysis`] | the whole analysis and its serialisable result |
-//! | [`format`] | text and markdown |
+//! | [`format`](mod@format) | text and markdown |
 //!
 //! `wheeldiag analyze` (the CLI) prints it; `wheeldiag paper` puts it into the report
 //! (`wheeldiag_report::paper::analysis`); `scripts/analyze-check.sh` checks it against

@@ -221,7 +221,7 @@ pub struct TestInfo {
     pub new_equations: Vec<String>,
     /// Of its equations: the assumptions (eq. 25's known `k_x`).
     pub assumed: Vec<String>,
-    /// Selection cost (sum of equation weights, [`weight`]).
+    /// Selection cost (sum of equation weights, [`weight`](super::weight)).
     pub cost: u32,
     /// Required pairs it covers.
     pub covers: usize,
@@ -278,7 +278,7 @@ pub struct NonIsolable {
     pub reason: String,
 }
 
-/// Everything [`analyze`] finds.
+/// Everything [`analyze`](super::analyze) finds.
 #[derive(Clone, Debug, Serialize)]
 pub struct Analysis {
     /// [`SCHEMA`].
