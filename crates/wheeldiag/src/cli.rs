@@ -70,6 +70,25 @@ pub enum Command {
     Campaign(CampaignArgs),
     /// Choose thresholds and debounce from a campaign's runs without faults.
     Calibrate(CalibrateArgs),
+    /// Structural analysis of the diagnoser (docs/analysis.md): fault signatures of r1-r14 and
+    /// r_θ, detectability, isolability, MSO sets, proposed tests, the pairs that stay
+    /// non-isolable and why.
+    Analyze {
+        /// A structural model file (TOML, the schema of crates/analyze/model/wheeldiag.toml;
+        /// default: that model, the diagnoser's, built in).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Also write analysis.txt, analysis.md and analysis.json into this folder (replaced
+        /// if it exists).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// What to print.
+        #[arg(long, value_enum, default_value = "text")]
+        format: AnalyzeFormat,
+        /// Largest number of MSO sets enumerated in one scope (a scope with more reports none).
+        #[arg(long, default_value_t = 2_000_000)]
+        mso_limit: usize,
+    },
     /// Write the diagnoser as an FMI Co-Simulation FMU for linux x86-64 (docs/fmu.md): the
     /// `motor` unit (low level of one drive) or the `vehicle` unit (high level and Table 6).
     Fmu {
@@ -160,6 +179,18 @@ pub struct CalibrateArgs {
     /// Write the `[diagnosis]` table here (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// The output of `analyze --format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AnalyzeFormat {
+    /// Plain text.
+    Text,
+    /// JSON (schema `wheeldiag.analysis.v1`, with the model's structure; read by
+    /// scripts/analyze/fdt_check.py).
+    Json,
+    /// Markdown, with the proposed tests' equations (docs/analysis.md).
+    Markdown,
 }
 
 /// A unit of `fmu`.
@@ -297,6 +328,12 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Campaign(args) => crate::campaign_cmd::campaign(args, cli.quiet),
         Command::Calibrate(args) => crate::campaign_cmd::calibrate(args, cli.quiet),
+        Command::Analyze {
+            model,
+            out,
+            format,
+            mso_limit,
+        } => crate::analyze_cmd::analyze(model.as_deref(), out.as_deref(), format, mso_limit),
         Command::Fmu {
             unit,
             fmi,
