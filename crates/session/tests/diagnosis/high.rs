@@ -574,3 +574,52 @@ fn the_matrix_of_the_diagnoser_is_table_2() {
     .unwrap();
     assert_eq!(*d.matrix(), TABLE2);
 }
+
+/// The `[diagnosis]` table of `campaigns/calibrated.toml` (thresholds fitted by
+/// `wheeldiag calibrate --fit`), comments dropped.
+fn calibrated_table() -> String {
+    let text = repo_scenario("campaigns/calibrated.toml");
+    text.lines()
+        .filter(|l| !l.trim_start().starts_with('#'))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_wheel_speed_offset_that_ended_is_not_learnt_as_a_rolling_radius() {
+    // wide-000255: a 4.4 rad/s offset on the rear-right wheel speed from 3.1 s to 5.9 s. Its
+    // residuals dipped under the (calibrated) thresholds while its events were open, the slip
+    // offset was learnt as a radius, and motor.rr.torque alarmed at 7.8, 9.5 and 11.3 s.
+    let body = r#"
+[vehicle]
+cg_height = 0.5485
+mass = 1957.6
+rolling_resistance = 0.00615
+yaw_inertia = 3446.9
+[road]
+mu = 0.76
+[initial]
+vx = 20.66
+[driver]
+throttle = [[0.0, 0.00106], [4.163, 0.00106], [4.363, -0.20095]]
+steer = { sine = { amplitude = -0.03685, frequency = 0.27566, start = 5.831 } }
+[sensors]
+noise = true
+[[fault]]
+target = "sensor.wheel_speed.rr"
+kind = "offset"
+value = 4.4487
+start = 3.0845
+end = 5.9245
+"#;
+    let text = format!(
+        "{}\n{}\n",
+        drive("wide-000255", 12.0, 3611520567, body),
+        calibrated_table()
+    );
+    let d = diagnose(&text);
+    let found = answer(&d, 3.0845, 5.9245).map(|e| e.fault.clone());
+    assert!(found.is_some(), "the offset is detected: {:#?}", d.events);
+    let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 6.9245).collect();
+    assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
+}
