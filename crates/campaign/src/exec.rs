@@ -36,15 +36,19 @@ pub enum Variant {
     /// The low level alone: the motor-sensor events as the low level raises them, tolerable
     /// ones counted as diagnoses, without high-level confirmation (derived from the full run).
     LowOnly,
+    /// The integrated diagnoser with the thresholds fitted to fault-free data
+    /// (`campaigns/calibrated.toml`, [`crate::calibrated`]).
+    Calibrated,
 }
 
 impl Variant {
     /// Every variant, in report order.
-    pub const ALL: [Variant; 4] = [
+    pub const ALL: [Variant; 5] = [
         Variant::Full,
         Variant::Fixed,
         Variant::HighR1R4,
         Variant::LowOnly,
+        Variant::Calibrated,
     ];
 
     /// The name in `metrics.json`.
@@ -54,6 +58,7 @@ impl Variant {
             Variant::Fixed => "fixed",
             Variant::HighR1R4 => "high-r1-r4",
             Variant::LowOnly => "low-only",
+            Variant::Calibrated => "calibrated",
         }
     }
 
@@ -64,6 +69,7 @@ impl Variant {
             Variant::Fixed => "integrated diagnoser, fixed thresholds",
             Variant::HighR1R4 => "high level alone, r1-r4 only (prior art [30,31])",
             Variant::LowOnly => "low level alone, no high-level confirmation",
+            Variant::Calibrated => "integrated diagnoser, thresholds fitted to fault-free data",
         }
     }
 
@@ -86,6 +92,8 @@ impl Variant {
                 c.low.position_v0 = f64::INFINITY;
             }
             Variant::LowOnly => return None,
+            // The built-in table is checked by a test; a broken one leaves the variant out.
+            Variant::Calibrated => c = crate::calibrated::apply(base).ok()?,
         }
         Some(c)
     }
@@ -440,5 +448,11 @@ mod tests {
                 .all(|t| t.c0.is_infinite() && t.fixed.is_infinite())
         );
         assert_eq!(Variant::LowOnly.config(&base), None);
+        let c = Variant::Calibrated.config(&base).unwrap();
+        assert_ne!(c.high.thresholds, base.high.thresholds);
+        assert_eq!(
+            (c.high.residual, c.high.fixed_thresholds),
+            (base.high.residual, false)
+        );
     }
 }
