@@ -182,7 +182,7 @@ pub struct CampaignSpec {
 
 /// A campaign that cannot run, with where and why.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{origin}: {}`{key}`: {message}", line.map(|l| format!("line {l}: ")).unwrap_or_default())]
+#[error("{origin}: {}{message}", place(*line, key))]
 pub struct SpecError {
     /// The file.
     pub origin: String,
@@ -192,6 +192,15 @@ pub struct SpecError {
     pub key: String,
     /// What is wrong, with the value.
     pub message: String,
+}
+
+/// `line N: `key`: ` of a [`SpecError`], each part only when known (a syntax error has no key).
+fn place(line: Option<usize>, key: &str) -> String {
+    let mut out = line.map(|l| format!("line {l}: ")).unwrap_or_default();
+    if !key.is_empty() {
+        out.push_str(&format!("`{key}`: "));
+    }
+    out
 }
 
 #[derive(Debug, Deserialize)]
@@ -438,11 +447,11 @@ impl CampaignSpec {
         let mut starts = vec![0];
         starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
         let cx = Ctx { origin, starts };
-        let raw: RawCampaign = toml::from_str(text).map_err(|e| SpecError {
+        let raw: RawCampaign = wheeldiag_sim::tomlde::from_str(text).map_err(|e| SpecError {
             origin: origin.to_string(),
-            line: e.span().map(|s| cx.line_of(s.start)),
-            key: String::new(),
-            message: e.message().to_string(),
+            line: e.span.map(|s| cx.line_of(s.start)),
+            key: e.key,
+            message: e.message,
         })?;
         let name = raw.name.get_ref().clone();
         if name.is_empty()
@@ -791,6 +800,40 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e.key, "magnitude.sensor.ax.stuck");
+    }
+
+    /// Issue 17: a type error names its key as well as its line, nested ones included.
+    #[test]
+    fn a_wrong_type_names_its_key_and_line() {
+        let e = CampaignSpec::parse("name = \"x\"\nruns = \"ten\"\n", "c.toml").unwrap_err();
+        assert_eq!((e.line, e.key.as_str()), (Some(2), "runs"));
+        assert_eq!(
+            e.to_string(),
+            "c.toml: line 2: `runs`: invalid type: string \"ten\", expected i64"
+        );
+        let e = CampaignSpec::parse(
+            "name = \"x\"\nruns = 3\n[driver]\nmodes = [\"throttle\", 5]\n",
+            "c.toml",
+        )
+        .unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_str()),
+            (Some(4), "driver.modes[2]"),
+            "{e}"
+        );
+        let e = CampaignSpec::parse("name = \"x\"\nruns = 3\n[vehicle]\npreset = 7\n", "c.toml")
+            .unwrap_err();
+        assert_eq!((e.line, e.key.as_str()), (Some(4), "vehicle.preset"), "{e}");
+        let e = CampaignSpec::parse(
+            "name = \"x\"\nruns = 3\n[deviation]\nmass = \"10 %\"\n",
+            "c.toml",
+        )
+        .unwrap_err();
+        assert_eq!((e.line, e.key.as_str()), (Some(4), "deviation.mass"), "{e}");
+        // A syntax error has no key, and no empty one in its text.
+        let e = CampaignSpec::parse("name = \n", "c.toml").unwrap_err();
+        assert_eq!(e.key, "");
+        assert!(!e.to_string().contains("``"), "{e}");
     }
 
     #[test]

@@ -16,4 +16,5 @@ pub mod run;
 pub mod scenario;
 pub mod sensor;
 pub mod setup;
+pub mod tomlde;
 pub mod vehicle;

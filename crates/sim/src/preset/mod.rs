@@ -227,13 +227,11 @@ impl Preset {
             };
             values.insert(k.clone(), v);
         }
-        values
-            .try_into()
-            .map_err(|e: toml::de::Error| PresetError::Invalid {
-                kind: kind.table(),
-                name: self.name.clone(),
-                reason: e.message().to_string(),
-            })
+        crate::tomlde::from_value(toml::Value::Table(values)).map_err(|e| PresetError::Invalid {
+            kind: kind.table(),
+            name: self.name.clone(),
+            reason: e.to_string(),
+        })
     }
 }
 

@@ -7,7 +7,8 @@ use std::fmt;
 pub struct ScenarioError {
     /// 1-based line in the scenario file, when known.
     pub line: Option<usize>,
-    /// Dotted key path, e.g. `fault[2].end` or `vehicle.mass`; empty for a syntax error.
+    /// Dotted key path, e.g. `fault[2].end` (the second `[[fault]]`: elements count from 1) or
+    /// `vehicle.mass`; empty for a syntax error.
     pub key: String,
     /// What is wrong, including the offending value.
     pub message: String,
@@ -24,6 +25,12 @@ impl ScenarioError {
             key: key.into(),
             message: message.into(),
         }
+    }
+
+    /// A TOML syntax or schema error, with its dotted key and the line of its span.
+    pub(crate) fn from_toml(lines: &Lines, e: crate::tomlde::TomlError) -> Self {
+        let line = e.span.map(|s| lines.line_of(s.start));
+        ScenarioError::new(line, e.key, e.message)
     }
 }
 

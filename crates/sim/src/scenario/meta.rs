@@ -173,10 +173,8 @@ pub struct Meta {
 /// Parses and validates a `meta.toml`.
 pub fn parse_meta(src: &str) -> Result<Meta, ScenarioError> {
     let lines = Lines::new(src);
-    let raw: RawMeta = toml::from_str(src).map_err(|e| {
-        let line = e.span().map(|s| lines.line_of(s.start));
-        ScenarioError::new(line, "", e.message().to_string())
-    })?;
+    let raw: RawMeta =
+        crate::tomlde::from_str(src).map_err(|e| ScenarioError::from_toml(&lines, e))?;
     let v = Validator::new(&lines);
     let kind = match &raw.kind {
         None => ScenarioKind::Vehicle,
@@ -443,6 +441,27 @@ mod tests {
         }
         let e = parse_meta("[inverter]\ndead_time = 0.0\ndeadtime = 1.0\n").unwrap_err();
         assert!(e.message.contains("deadtime"), "{e}");
+    }
+
+    /// Issue 17: a type error in a meta.toml names its key as well as its line.
+    #[test]
+    fn a_wrong_type_names_its_key_and_line() {
+        let e = parse_meta("# recorded on the bench\nkind = 5\n").unwrap_err();
+        assert_eq!((e.key.as_str(), e.line), ("kind", Some(2)), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "line 2: `kind`: invalid type: integer `5`, expected a string"
+        );
+        for (src, key, line) in [
+            ("[inverter]\ndead_time = \"1us\"\n", "inverter.dead_time", 2),
+            ("voltage_delay_samples = 1.5\n", "voltage_delay_samples", 1),
+            ("[rates]\nvehicle = \"100 Hz\"\n", "rates.vehicle", 2),
+            ("[can]\ndbc = \"car.dbc\"\nbus = \"one\"\n", "can.bus", 3),
+            ("[inverter]\nbogus = 1.0\n", "inverter.bogus", 2),
+        ] {
+            let e = parse_meta(src).unwrap_err();
+            assert_eq!((e.key.as_str(), e.line), (key, Some(line)), "{src}: {e}");
+        }
     }
 
     #[test]

@@ -155,3 +155,57 @@ fn steer_sine_parses() {
     .unwrap();
     assert!(matches!(s.driver.steer, Signal::Sine { .. }));
 }
+
+/// Issue 17: a type error names its key as well as its line, nested ones included.
+#[test]
+fn a_wrong_type_names_its_key_and_line() {
+    let e = err("name = \"x\"\nduration = \"ten\"\n");
+    assert_eq!((e.key.as_str(), e.line), ("duration", Some(2)), "{e}");
+    assert_eq!(
+        e.to_string(),
+        "line 2: `duration`: invalid type: string \"ten\", expected f64"
+    );
+    let e = err(&FIG5.replace("throttle = 0.2", "throttle = true"));
+    assert_eq!(
+        (e.key.as_str(), e.line),
+        ("driver.throttle", Some(10)),
+        "{e}"
+    );
+    let e = err(&FIG5.replace("[initial]\nvx = 5.5556", "[initial]\nvx = \"fast\""));
+    assert_eq!((e.key.as_str(), e.line), ("initial.vx", Some(7)), "{e}");
+}
+
+/// Issue 17: in an array of tables the key carries the element, counted from 1 as the
+/// validator counts faults.
+#[test]
+fn a_wrong_type_in_the_second_fault_names_fault_2() {
+    let second =
+        "\n[[fault]]\ntarget = \"sensor.ax\"\nkind = \"offset\"\nvalue = \"big\"\nstart = 1.0\n";
+    let e = err(&format!("{FIG5}{second}"));
+    assert_eq!(
+        (e.key.as_str(), e.line),
+        ("fault[2].value", Some(22)),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "line 22: `fault[2].value`: invalid type: string \"big\", expected f64"
+    );
+    let e = err(&FIG5.replace("start = 5.0", "start = [5.0]"));
+    assert_eq!(
+        (e.key.as_str(), e.line),
+        ("fault[1].start", Some(16)),
+        "{e}"
+    );
+}
+
+/// Unknown and missing keys name theirs too (unknown keys did before, in the message).
+#[test]
+fn unknown_and_missing_keys_are_named() {
+    let e = err(&FIG5.replace("end = 7.0", "ende = 7.0"));
+    assert_eq!((e.key.as_str(), e.line), ("fault[1].ende", Some(17)), "{e}");
+    assert!(e.message.contains("unknown field `ende`"), "{e}");
+    let e = err(&FIG5.replace("kind = \"gain\"\n", ""));
+    assert_eq!(e.key, "fault[1]", "{e}");
+    assert!(e.message.contains("missing field `kind`"), "{e}");
+}

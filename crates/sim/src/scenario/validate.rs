@@ -11,10 +11,8 @@ use toml::Spanned;
 /// Parses and validates a scenario file's text.
 pub fn parse(src: &str) -> Result<Scenario, ScenarioError> {
     let lines = Lines::new(src);
-    let raw: RawScenario = toml::from_str(src).map_err(|e| {
-        let line = e.span().map(|s| lines.line_of(s.start));
-        ScenarioError::new(line, "", e.message().to_string())
-    })?;
+    let raw: RawScenario =
+        crate::tomlde::from_str(src).map_err(|e| ScenarioError::from_toml(&lines, e))?;
     Validator { lines: &lines }.scenario(raw)
 }
 
