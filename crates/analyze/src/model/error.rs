@@ -14,10 +14,13 @@ pub enum ModelError {
         source: std::io::Error,
     },
     /// The file is not valid TOML or not of the schema (unknown keys are errors).
-    #[error("{file}: {source}")]
+    #[error("{file}: {}{source}", if key.is_empty() { String::new() } else { format!("`{key}`: ") })]
     Toml {
         /// The file's name.
         file: String,
+        /// Dotted key of a schema error (`equation[3].unknown`, elements counted from 1); empty
+        /// for a syntax error.
+        key: String,
         /// toml's error, with line and column.
         source: toml::de::Error,
     },

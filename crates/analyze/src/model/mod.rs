@@ -161,10 +161,7 @@ impl Model {
 
     /// Reads and validates a model file's text (`file` names it in errors).
     pub fn parse(text: &str, file: &str) -> Result<Model, ModelError> {
-        let raw: RawModel = toml::from_str(text).map_err(|source| ModelError::Toml {
-            file: file.to_string(),
-            source,
-        })?;
+        let raw: RawModel = from_toml(text, file)?;
         let known = expand_variables(&raw.known)?;
         let unknown = expand_variables(&raw.unknown)?;
         let equations = expand_equations(&raw.equation)?;
@@ -463,3 +460,41 @@ impl Model {
 
 #[cfg(test)]
 mod tests;
+
+/// Deserialises a model file, naming the dotted key of a schema error (through
+/// `serde_path_to_error`; the elements of an array count from 1, as in the scenario files).
+fn from_toml(text: &str, file: &str) -> Result<RawModel, ModelError> {
+    let err = |key: String, mut source: toml::de::Error| {
+        source.set_input(Some(text));
+        ModelError::Toml {
+            file: file.to_string(),
+            key,
+            source,
+        }
+    };
+    let de = toml::Deserializer::parse(text).map_err(|e| err(String::new(), e))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let mut key = String::new();
+        for seg in e.path().iter() {
+            match seg {
+                serde_path_to_error::Segment::Seq { index } => {
+                    key.push_str(&format!("[{}]", index + 1));
+                }
+                serde_path_to_error::Segment::Map { key: k } => {
+                    if !key.is_empty() {
+                        key.push('.');
+                    }
+                    key.push_str(k);
+                }
+                serde_path_to_error::Segment::Enum { variant } => {
+                    if !key.is_empty() {
+                        key.push('.');
+                    }
+                    key.push_str(variant);
+                }
+                serde_path_to_error::Segment::Unknown => key.push_str(".?"),
+            }
+        }
+        err(key, e.into_inner())
+    })
+}

@@ -193,4 +193,15 @@ fn model_file_errors_name_the_entry() {
     // A TOML error carries the line.
     let e = Model::parse("name = 1", "m.toml").unwrap_err().to_string();
     assert!(e.starts_with("m.toml: ") && e.contains("line 1"), "{e}");
+    // Issue 17: a type error names its key, nested ones with the element (counted from 1).
+    assert!(e.starts_with("m.toml: `name`: "), "{e}");
+    let second = text.match_indices("[[equation]]").nth(1).map(|(i, _)| i);
+    let at = second.unwrap_or_else(|| panic!("no second [[equation]]"));
+    let id = text[at..]
+        .find("id = ")
+        .map(|i| at + i)
+        .unwrap_or_else(|| panic!("no id"));
+    let bad = format!("{}id = 5\n#{}", &text[..id], &text[id..]);
+    let e = Model::parse(&bad, "m.toml").unwrap_err().to_string();
+    assert!(e.starts_with("m.toml: `equation[2].id`: "), "{e}");
 }
