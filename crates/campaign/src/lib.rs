@@ -18,6 +18,7 @@ pub mod html;
 pub mod merge;
 pub mod metrics;
 pub mod sample;
+pub mod shard_env;
 pub mod spec;
 
 pub use error::{Chain, Error, Result};

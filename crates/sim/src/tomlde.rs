@@ -25,8 +25,6 @@ pub struct TomlError {
     pub span: Option<Range<usize>>,
     /// toml's (or serde's) message, e.g. "invalid type: integer `5`, expected a string".
     pub message: String,
-    /// toml's own error, which renders with line, column and the offending line.
-    pub source: toml::de::Error,
 }
 
 impl std::fmt::Display for TomlError {
@@ -39,20 +37,14 @@ impl std::fmt::Display for TomlError {
     }
 }
 
-impl std::error::Error for TomlError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        Some(&self.source)
-    }
-}
+impl std::error::Error for TomlError {}
 
 impl TomlError {
-    fn new(key: String, mut source: toml::de::Error, input: Option<&str>) -> Self {
-        source.set_input(input);
+    fn new(key: String, source: &toml::de::Error) -> Self {
         TomlError {
             key,
             span: source.span(),
             message: source.message().to_string(),
-            source,
         }
     }
 }
@@ -60,11 +52,10 @@ impl TomlError {
 /// Parses `src` as TOML and deserialises a `T` from it; an error names the key (see
 /// [`TomlError::key`]).
 pub fn from_str<'de, T: Deserialize<'de>>(src: &'de str) -> Result<T, TomlError> {
-    let de =
-        toml::Deserializer::parse(src).map_err(|e| TomlError::new(String::new(), e, Some(src)))?;
+    let de = toml::Deserializer::parse(src).map_err(|e| TomlError::new(String::new(), &e))?;
     serde_path_to_error::deserialize(de).map_err(|e| {
         let key = dotted(e.path());
-        TomlError::new(key, e.into_inner(), Some(src))
+        TomlError::new(key, e.inner())
     })
 }
 
@@ -73,7 +64,7 @@ pub fn from_str<'de, T: Deserialize<'de>>(src: &'de str) -> Result<T, TomlError>
 pub fn from_value<T: DeserializeOwned>(value: toml::Value) -> Result<T, TomlError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let key = dotted(e.path());
-        TomlError::new(key, e.into_inner(), None)
+        TomlError::new(key, e.inner())
     })
 }
 

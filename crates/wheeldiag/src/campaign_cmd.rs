@@ -3,9 +3,10 @@
 
 use crate::cli::{CalibrateArgs, CampaignAction, CampaignArgs};
 use anyhow::{Context, Result, anyhow};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use wheeldiag_campaign::exec::ExecOptions;
-use wheeldiag_campaign::{CampaignReport, calibrate as cal, load, merge, run, write};
+use wheeldiag_campaign::exec::{ExecOptions, Shard};
+use wheeldiag_campaign::{CampaignReport, calibrate as cal, load, merge, run, shard_env, write};
 
 fn summary(r: &CampaignReport) {
     let f = &r.metrics.full;
@@ -60,17 +61,18 @@ pub fn campaign(args: CampaignArgs, quiet: bool) -> Result<()> {
     let file = args
         .file
         .ok_or_else(|| anyhow!("a campaign file is required"))?;
+    let shard = shard_of(args.shard, args.shard_count)?;
     let c = load(&file)?;
     let out = args.out.unwrap_or_else(|| {
         let base = PathBuf::from("out").join(format!("campaign-{}", c.spec.name));
-        match args.shard {
+        match shard {
             Some(s) => base.join(format!("shard-{}-of-{}", s.k, s.n)),
             None => base,
         }
     });
     let opts = ExecOptions {
         jobs: args.jobs,
-        shard: args.shard,
+        shard,
         baseline: args.baseline,
     };
     let report = if quiet {
@@ -114,4 +116,14 @@ pub fn calibrate(args: CalibrateArgs, quiet: bool) -> Result<()> {
         None => print!("{text}"),
     }
     Ok(())
+}
+
+/// `--shard`, or the array job's from the environment (`wheeldiag_campaign::shard_env`);
+/// variables that are not valid Unicode are not ours and are left out.
+fn shard_of(shard: Option<Shard>, shard_count: Option<u64>) -> Result<Option<Shard>> {
+    let env: HashMap<String, String> = std::env::vars_os()
+        .filter_map(|(k, v)| Some((k.into_string().ok()?, v.into_string().ok()?)))
+        .collect();
+    shard_env::resolve(shard, shard_count, &env)
+        .context("--shard is not given and the array job's environment gives no valid shard")
 }

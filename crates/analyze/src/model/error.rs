@@ -21,8 +21,8 @@ pub enum ModelError {
         /// Dotted key of a schema error (`equation[3].unknown`, elements counted from 1); empty
         /// for a syntax error.
         key: String,
-        /// toml's error, with line and column.
-        source: toml::de::Error,
+        /// toml's error, with line and column (boxed: it is large).
+        source: Box<toml::de::Error>,
     },
     /// A template's `wheels` names no wheel of spec/scenario.md.
     #[error("{entry}: unknown wheel {wheel:?} (expected fl, fr, rl, rr)")]

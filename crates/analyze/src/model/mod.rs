@@ -469,7 +469,7 @@ fn from_toml(text: &str, file: &str) -> Result<RawModel, ModelError> {
         ModelError::Toml {
             file: file.to_string(),
             key,
-            source,
+            source: Box::new(source),
         }
     };
     let de = toml::Deserializer::parse(text).map_err(|e| err(String::new(), e))?;
