@@ -1,6 +1,7 @@
-//! `--shard K/N` from an array job's environment, when the flag is not given (docs/campaigns.md,
-//! "Sharding"). The variables are read from a map, not the process, so that they are tested
-//! without touching it; the binary passes `std::env::vars()`.
+//! `--shard K/N` from an array job's environment, when the flag is not given
+//! (docs/campaigns.md, "K/N from the array job"). The variables are read from a map, not the
+//! process, so that they are tested without touching it; the binary passes the process's
+//! (those that are valid Unicode).
 //!
 //! | scheduler | index | count |
 //! | --- | --- | --- |

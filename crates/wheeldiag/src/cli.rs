@@ -137,12 +137,12 @@ pub struct CampaignArgs {
     #[arg(long)]
     pub baseline: bool,
     /// Run only slice K of N (K = 1..N); combine the slices with `campaign merge`. Without it,
-    /// an array job's variables give K/N (docs/campaigns.md, "Sharding"): Slurm's
+    /// an array job's variables give K/N (docs/campaigns.md, "K/N from the array job"): Slurm's
     /// SLURM_ARRAY_TASK_ID (K = id - SLURM_ARRAY_TASK_MIN + 1) of SLURM_ARRAY_TASK_COUNT, a
     /// Kubernetes indexed Job's JOB_COMPLETION_INDEX (0-based) of --shard-count or
     /// WHEELDIAG_SHARD_COUNT, AWS Batch's AWS_BATCH_JOB_ARRAY_INDEX (0-based) of
     /// AWS_BATCH_JOB_ARRAY_SIZE; none set: the whole campaign.
-    #[arg(long, value_name = "K/N", verbatim_doc_comment)]
+    #[arg(long, value_name = "K/N")]
     pub shard: Option<wheeldiag_campaign::exec::Shard>,
     /// The number of shards N of a Kubernetes indexed Job (its `completions`), which
     /// JOB_COMPLETION_INDEX does not tell; overrides WHEELDIAG_SHARD_COUNT.
