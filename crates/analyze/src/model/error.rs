@@ -14,12 +14,15 @@ pub enum ModelError {
         source: std::io::Error,
     },
     /// The file is not valid TOML or not of the schema (unknown keys are errors).
-    #[error("{file}: {source}")]
+    #[error("{file}: {}{source}", if key.is_empty() { String::new() } else { format!("`{key}`: ") })]
     Toml {
         /// The file's name.
         file: String,
-        /// toml's error, with line and column.
-        source: toml::de::Error,
+        /// Dotted key of a schema error (`equation[3].unknown`, elements counted from 1); empty
+        /// for a syntax error.
+        key: String,
+        /// toml's error, with line and column (boxed: it is large).
+        source: Box<toml::de::Error>,
     },
     /// A template's `wheels` names no wheel of spec/scenario.md.
     #[error("{entry}: unknown wheel {wheel:?} (expected fl, fr, rl, rr)")]
