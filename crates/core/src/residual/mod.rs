@@ -330,8 +330,8 @@ impl ResidualGenerator {
     }
 
     /// Holds the rolling-radius calibration of every wheel from now for its hold time
-    /// when `hold` (a residual is over threshold: whatever the fault, the slips it touches
-    /// must not be learnt as radii).
+    /// when `hold` (a residual is over threshold or an event is open: whatever the fault, the
+    /// slips it touches must not be learnt as radii).
     #[inline]
     pub fn hold_radius(&mut self, hold: bool) {
         if hold {
