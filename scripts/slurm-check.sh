@@ -15,7 +15,8 @@
 # folder removed on every exit, failure and Ctrl-C included; on failure the tails of the
 # daemons' logs and the jobs' outputs are printed first. Daemons left by a run that was
 # killed (SIGKILL) are stopped by the next run (found through /var/tmp/wheeldiag-slurm-check.last
-# and checked to be ours by their command line).
+# and checked to be ours by their command line). Runs at the same time wait for each other
+# (a lock).
 #
 # Environment: CARGO_TARGET_DIR (default /var/tmp/wheeldiag-target; the release binary is
 # built there), WHEELDIAG (a wheeldiag binary to use instead), SLURM_CHECK_TIMEOUT,
@@ -46,6 +47,11 @@ for v in "$TIMEOUT" "$PORT"; do
     [[ "$v" =~ ^[0-9]+$ ]] || fail "SLURM_CHECK_TIMEOUT and SLURM_CHECK_PORT must be integers (got $v)"
 done
 
+# One check at a time on a machine (they would share the ports); the lock is held until this
+# shell exits, and not passed on to the daemons, so a run killed with SIGKILL frees it.
+exec 9> /var/tmp/wheeldiag-slurm-check.lock
+flock -w "$TIMEOUT" 9 || fail "another scripts/slurm-check.sh holds /var/tmp/wheeldiag-slurm-check.lock"
+
 # --- the packages --------------------------------------------------------------------------
 installed() { dpkg-query -W -f='${Status}' "$1" 2>/dev/null | grep -q 'install ok installed'; }
 missing=()
@@ -61,13 +67,19 @@ if [[ ${#missing[@]} -gt 0 ]]; then
         chmod +x "$policy"
     fi
     rc=0
+    aptlog="$(mktemp "${TMPDIR:-/tmp}/wheeldiag-slurm-check-apt.XXXXXX")"
     {
         DEBIAN_FRONTEND=noninteractive apt-get update -qq &&
             DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
                 slurm-wlm munge
-    } || rc=$?
+    } > "$aptlog" 2>&1 || rc=$?
     [[ -n "$policy" ]] && rm -f "$policy"
-    [[ $rc -eq 0 ]] || fail "apt-get could not install ${missing[*]} (exit $rc)"
+    if [[ $rc -ne 0 ]]; then
+        tail -n 30 "$aptlog" >&2
+        rm -f "$aptlog"
+        fail "apt-get could not install ${missing[*]} (exit $rc; its output above)"
+    fi
+    rm -f "$aptlog"
 fi
 for c in munged munge unmunge slurmctld slurmd sbatch squeue sinfo scontrol scancel; do
     command -v "$c" >/dev/null || fail "$c not found after installing slurm-wlm and munge"
@@ -187,7 +199,10 @@ cleanup() {
     trap - EXIT INT TERM
     set +e
     if [[ $rc -ne 0 ]]; then
-        echo "FAIL: slurm check: exit $rc; logs follow" >&2
+        case $rc in
+            130 | 143) echo "FAIL: slurm check: interrupted (exit $rc); logs follow" >&2 ;;
+            *) echo "FAIL: slurm check: exit $rc; logs follow" >&2 ;;
+        esac
         show_logs
     fi
     stop_daemons "$S"
@@ -207,7 +222,7 @@ trap 'exit 143' TERM
 start() {
     local name="$1"
     shift
-    "$@" > "$S/$name.stdout" 2>&1 &
+    "$@" > "$S/$name.stdout" 2>&1 9>&- &
     echo $! >> "$S/pids"
     sleep 0.5
     kill -0 $! 2>/dev/null || fail "$name exited at once: $(tail -n 5 "$S/$name.stdout")"
