@@ -121,25 +121,25 @@ steps_alive() {
 # Stops the daemons whose pids are listed in DIR/pids, if their command line names DIR (so a
 # reused pid is never killed).
 stop_daemons() {
-    local dir="$1" pid i
+    local dir="$1" pid
     [[ -f "$dir/pids" ]] || return 0
     # Jobs still queued or running are cancelled first (all jobs of this private cluster are
     # ours), so that no slurmstepd outlives its slurmd.
     if [[ -f "$dir/slurm.conf" ]] && ours_alive "$dir" slurmctld; then
         SLURM_CONF="$dir/slurm.conf" scancel --quiet --full --user=root 2>/dev/null || true
-        for i in $(seq 50); do
+        for _ in $(seq 50); do
             [[ -z "$(SLURM_CONF="$dir/slurm.conf" squeue -h -o %i 2>/dev/null)" ]] && break
             sleep 0.2
         done
     fi
     # A slurmstepd lingers a moment after its job; while it does, its socket is in slurmd's
     # spool folder (wdcheck_JOB.STEP).
-    for i in $(seq 50); do
+    for _ in $(seq 50); do
         compgen -G "$dir/d/${NODE}_*.*" > /dev/null || break
         sleep 0.2
     done
     # ... and a little longer still (its environment holds SLURM_CONF, slurmd's).
-    for i in $(seq 50); do
+    for _ in $(seq 50); do
         steps_alive "$dir" || break
         sleep 0.2
     done
@@ -148,7 +148,7 @@ stop_daemons() {
         [[ -r "/proc/$pid/cmdline" ]] || continue
         tr '\0' ' ' 2>/dev/null < "/proc/$pid/cmdline" | grep -qF "$dir" || continue
         kill "$pid" 2>/dev/null || continue
-        for i in $(seq 50); do
+        for _ in $(seq 50); do
             kill -0 "$pid" 2>/dev/null || break
             sleep 0.1
         done
@@ -302,7 +302,8 @@ done
 say "node $NODE idle ($NCPU CPUs) after $((SECONDS - START_S))s"
 
 # --- the jobs ------------------------------------------------------------------------------
-# submit LABEL ARRAY: the array job and its merge; sets the globals ARRAY_<LABEL>, MERGE_<LABEL>.
+# submit LABEL ARRAY: the array job and its merge, their ids in ARRAY[LABEL] and MERGE[LABEL].
+declare -A ARRAY=() MERGE=()
 submit() {
     local label="$1" spec="$2" w="$S/work/$1" jid mid
     mkdir -p "$w"
@@ -316,8 +317,8 @@ submit() {
         slices merged)" || fail "sbatch of the merge after job $jid failed"
     mid="${mid%%;*}"
     JOBS+=("$mid")
-    printf -v "ARRAY_$label" %s "$jid"
-    printf -v "MERGE_$label" %s "$mid"
+    ARRAY[$label]="$jid"
+    MERGE[$label]="$mid"
     say "--array=$spec: array job $jid, merge job $mid (afterok:$jid)"
 }
 submit a 1-4
@@ -343,7 +344,7 @@ job_states() {
     }' | sort -n
 }
 terminal='COMPLETED|FAILED|CANCELLED|TIMEOUT|NODE_FAIL|OUT_OF_MEMORY|BOOT_FAIL|DEADLINE|PREEMPTED'
-for m in "$MERGE_a" "$MERGE_b"; do
+for m in "${MERGE[@]}"; do
     while :; do
         st="$(job_states "$m" | awk '{print $2}')"
         [[ "$st" =~ ^($terminal)$ ]] && break
@@ -358,10 +359,8 @@ say "jobs done after $((SECONDS - START_S))s"
 # merged metrics.json equal to the unsharded one.
 check() {
     local label="$1" lo="${2%-*}" hi="${2#*-}" jid mid w="$S/work/$1" id n states
-    jid="ARRAY_$label"
-    jid="${!jid}"
-    mid="MERGE_$label"
-    mid="${!mid}"
+    jid="${ARRAY[$label]}"
+    mid="${MERGE[$label]}"
     n=$((hi - lo + 1))
     states="$(job_states "$jid")"
     [[ "$(awk '$2 == "COMPLETED"' <<< "$states" | wc -l)" -eq "$n" ]] ||
