@@ -41,7 +41,7 @@ fail() {
 }
 
 if [[ "$(id -u)" -ne 0 ]]; then
-    fail "needs root (apt-get, and slurmd runs jobs as their users only as root); run it as root"
+    fail "needs root: it installs packages with apt-get and runs slurmd, which starts jobs only as root (sudo -E $0)"
 fi
 for v in "$TIMEOUT" "$PORT"; do
     [[ "$v" =~ ^[0-9]+$ ]] || fail "SLURM_CHECK_TIMEOUT and SLURM_CHECK_PORT must be integers (got $v)"
