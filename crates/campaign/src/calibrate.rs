@@ -23,6 +23,7 @@ use std::fmt::Write;
 use std::ops::ControlFlow;
 use wheeldiag_core::integrated::{Diagnoser, DiagnoserConfig};
 use wheeldiag_core::residual::COUNT;
+use wheeldiag_core::sequential::{self, Cusum, SequentialSettings};
 use wheeldiag_core::threshold::ThresholdConstants;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
 use wheeldiag_session::simulate::SimulateConfig;
@@ -45,7 +46,25 @@ pub struct CalibrateOptions {
     /// Fit the high-level thresholds' shapes first, to this quantile of the fault-free
     /// sustained residuals ([`crate::fit`]); `None`: scale the given shapes only.
     pub fit: Option<f64>,
+    /// Also choose the sequential test ([`wheeldiag_core::sequential`]) from a third pass over
+    /// the runs with the calibrated thresholds: per residual the drift ν of [`DRIFTS`] (those
+    /// up to this one) that flags a fault holding `|r| / th` at [`DESIGN_LEVEL`] soonest,
+    /// `h / (level − ν)`, with `h` the margin times the fault-free runs' peak sum at that
+    /// drift; `None`: no sequential test.
+    pub sequential: Option<f64>,
 }
+
+/// Smallest decision threshold of a sequential test, s: a residual whose sum never left zero
+/// in the fault-free runs is still tested, but only after 0.1 s of its whole threshold's
+/// excess over ν (the data say nothing about a margin there).
+pub const MIN_SEQUENTIAL_H: f64 = 0.1;
+
+/// The drifts `calibrate --sequential` chooses among, shares of the threshold.
+pub const DRIFTS: [f64; 5] = [0.3, 0.4, 0.5, 0.6, 0.7];
+
+/// The level of `|r| / th` (under the threshold) at which a persistent fault should be flagged
+/// soonest: the design point of the drift's choice.
+pub const DESIGN_LEVEL: f64 = 0.85;
 
 /// Sliding-window maximum of the running minimum over `n` samples (monotonic deque).
 #[derive(Clone, Debug)]
@@ -128,6 +147,120 @@ impl Observer for Probe {
         self.low.push(ratio);
         ControlFlow::Continue(())
     }
+}
+
+/// The sequential test's sums along a fault-free run for every drift of [`DRIFTS`],
+/// unclamped, and their peaks: per high-level residual; for the low level the phases' (r13,
+/// r14) and the position residual's, over the four motors.
+struct SequentialProbe {
+    diag: Diagnoser,
+    high: [Cusum<COUNT>; DRIFTS.len()],
+    low: [[Cusum<3>; 4]; DRIFTS.len()],
+    high_peak: [[f64; COUNT]; DRIFTS.len()],
+    low_peak: [[f64; 2]; DRIFTS.len()],
+}
+
+/// Peaks of the sums of one run, per drift of [`DRIFTS`].
+type SequentialPeaks = ([[f64; COUNT]; DRIFTS.len()], [[f64; 2]; DRIFTS.len()]);
+
+impl Observer for SequentialProbe {
+    fn vehicle(&mut self, s: &VehicleSample, _: &VehicleTrace) -> ControlFlow<()> {
+        self.diag.step_vehicle(s);
+        if let Some(h) = self.diag.high_level() {
+            let o = h.output();
+            let z: [f64; COUNT] =
+                std::array::from_fn(|j| sequential::normalised(o.values.r[j], o.thresholds[j]));
+            for (c, peak) in self.high.iter_mut().zip(&mut self.high_peak) {
+                c.accumulate(&z, u32::from(o.values.evaluable));
+                for (p, g) in peak.iter_mut().zip(c.sums()) {
+                    *p = p.max(*g);
+                }
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    fn motor(&mut self, m: MotorId, s: &MotorSample, _: &MotorTrace) -> ControlFlow<()> {
+        let o = self.diag.step_motor(m, s);
+        let z = [
+            sequential::normalised(o.level[0], o.threshold[0]),
+            sequential::normalised(o.level[1], o.threshold[1]),
+            sequential::normalised(o.r_theta, o.threshold_theta),
+        ];
+        let evaluable = if o.evaluable { 0b111 } else { 0 };
+        let w = m.index().min(3);
+        for (motors, peak) in self.low.iter_mut().zip(&mut self.low_peak) {
+            if let Some(c) = motors.get_mut(w) {
+                c.accumulate(&z, evaluable);
+                let g = c.sums();
+                peak[0] = peak[0].max(g[0]).max(g[1]);
+                peak[1] = peak[1].max(g[2]);
+            }
+        }
+        ControlFlow::Continue(())
+    }
+}
+
+/// The sequential test's peaks of fault-free run `index` under `config`, per drift.
+fn sequential_run(c: &Campaign, index: u64, config: &DiagnoserConfig) -> Result<SequentialPeaks> {
+    let (name, cfg, mut diagnosis) = fault_free_run(c, index, Some(config))?;
+    diagnosis.low = config.low;
+    diagnosis.high.debounce = config.high.debounce;
+    let s = &cfg.scenario;
+    let vdt = 1.0 / s.rates.vehicle;
+    let mdt = 1.0 / s.rates.motor_control;
+    let diag = Diagnoser::new_vehicle(cfg.model, cfg.motor_model, diagnosis, vdt, mdt)
+        .map_err(|error| Error::Diagnoser { run: name, error })?;
+    let mut probe = SequentialProbe {
+        diag,
+        high: DRIFTS.map(|d| {
+            Cusum::new(
+                SequentialSettings {
+                    drift: [d; COUNT],
+                    h: [f64::INFINITY; COUNT],
+                },
+                vdt,
+            )
+        }),
+        low: DRIFTS.map(|d| {
+            [Cusum::new(
+                SequentialSettings {
+                    drift: [d; 3],
+                    h: [f64::INFINITY; 3],
+                },
+                mdt,
+            ); 4]
+        }),
+        high_peak: [[0.0; COUNT]; DRIFTS.len()],
+        low_peak: [[0.0; 2]; DRIFTS.len()],
+    };
+    wheeldiag_sim::run::run(&cfg.scenario, &cfg.setup, &mut probe)?;
+    Ok((probe.high_peak, probe.low_peak))
+}
+
+/// One residual's sequential test from its runs' peaks per drift (`peaks[i][run]`): the drift
+/// up to `max_drift` that flags [`DESIGN_LEVEL`] soonest, its `h`, and the peak it came from.
+fn choose_sequential(
+    peaks: &[Vec<f64>],
+    allowed: usize,
+    margin: f64,
+    max_drift: f64,
+) -> (f64, f64, f64) {
+    let mut best = (DRIFTS[DRIFTS.len() - 1], f64::INFINITY, 0.0);
+    let mut best_time = f64::INFINITY;
+    for (d, p) in DRIFTS.iter().zip(peaks) {
+        if *d > max_drift + 1e-12 {
+            continue;
+        }
+        let peak = kth_largest(p.clone(), allowed);
+        let h = (margin * peak).max(MIN_SEQUENTIAL_H);
+        let time = h / (DESIGN_LEVEL - d);
+        if time < best_time {
+            best_time = time;
+            best = (*d, h, peak);
+        }
+    }
+    best
 }
 
 /// Peaks of one fault-free run: per candidate fail time, per residual; and the low level's.
@@ -356,6 +489,9 @@ pub struct Calibration {
     pub config: DiagnoserConfig,
     /// The fitted shapes and their quantile, with `--fit`.
     pub shapes: Option<(f64, Shapes)>,
+    /// With `--sequential`: the fault-free peaks of the sequential test's sums (s) at the
+    /// chosen drifts, per high-level residual, and the low level's (phases, position).
+    pub sequential_peaks: Option<([f64; COUNT], [f64; 2])>,
 }
 
 fn kth_largest(mut v: Vec<f64>, k: usize) -> f64 {
@@ -434,6 +570,37 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
     let mut config = base;
     config.high.debounce.fail_time = o.fail_times.get(chosen).copied().unwrap_or(0.08);
     scale_thresholds(&mut config, &scale, low_scale);
+    let sequential_peaks = match o.sequential {
+        None => None,
+        Some(max_drift) => {
+            if !(max_drift >= DRIFTS[0] && max_drift < DESIGN_LEVEL) {
+                return Err(Error::BadDrift(max_drift));
+            }
+            let runs: Vec<SequentialPeaks> = pool.install(|| {
+                (0..c.spec.runs)
+                    .into_par_iter()
+                    .map(|i| sequential_run(c, i, &config))
+                    .collect::<Result<_>>()
+            })?;
+            let pick = |get: &dyn Fn(&SequentialPeaks, usize) -> f64| {
+                let per_drift: Vec<Vec<f64>> = (0..DRIFTS.len())
+                    .map(|i| runs.iter().map(|r| get(r, i)).collect())
+                    .collect();
+                choose_sequential(&per_drift, allowed, o.margin, max_drift)
+            };
+            let high: [(f64, f64, f64); COUNT] = std::array::from_fn(|j| pick(&|r, i| r.0[i][j]));
+            let low: [(f64, f64, f64); 2] = std::array::from_fn(|j| pick(&|r, i| r.1[i][j]));
+            config.high.sequential = SequentialSettings {
+                drift: high.map(|x| x.0),
+                h: high.map(|x| x.1),
+            };
+            config.low.sequential = SequentialSettings {
+                drift: [low[0].0, low[0].0, low[1].0],
+                h: [low[0].1, low[0].1, low[1].1],
+            };
+            Some((high.map(|x| x.2), low.map(|x| x.2)))
+        }
+    };
     Ok(Calibration {
         hours,
         runs: peaks.len(),
@@ -443,6 +610,7 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
         low_scale,
         config,
         shapes,
+        sequential_peaks,
     })
 }
 
@@ -476,9 +644,18 @@ impl Calibration {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "# wheeldiag calibrate {campaign}: {} fault-free runs, {:.3} h; target {} false alarms/h, margin {}\n\
+            "# wheeldiag calibrate {campaign}{}{}: {} fault-free runs, {:.3} h; target {} false alarms/h, margin {}\n\
              # (each residual may exceed in {} of the runs; debounce chosen among {:?} s)",
-            self.runs, self.hours, o.false_alarms_per_hour, o.margin, self.allowed, o.fail_times
+            o.fit.map(|q| format!(" --fit {q}")).unwrap_or_default(),
+            o.sequential
+                .map(|d| format!(" --sequential {d}"))
+                .unwrap_or_default(),
+            self.runs,
+            self.hours,
+            o.false_alarms_per_hour,
+            o.margin,
+            self.allowed,
+            o.fail_times
         );
         let _ = writeln!(s, "[diagnosis]");
         let _ = writeln!(s, "\"debounce.fail_time\" = {:?}", self.fail_time);
@@ -528,6 +705,28 @@ impl Calibration {
             ("threshold.fixed", l.fixed),
         ] {
             let _ = writeln!(s, "\"lowlevel.{f}\" = {v:?}");
+        }
+        if let Some((high, low)) = &self.sequential_peaks {
+            let q = &self.config.high.sequential;
+            let _ = writeln!(
+                s,
+                "# sequential test (CUSUM on |r| / th): per residual the drift of {DRIFTS:?} that flags |r| / th = {DESIGN_LEVEL} soonest, h = margin x the fault-free runs' peak sum at it ({}-th largest), at least {MIN_SEQUENTIAL_H} s",
+                self.allowed + 1
+            );
+            for (j, ((h, d), p)) in q.h.iter().zip(&q.drift).zip(high).enumerate() {
+                let n = j + 1;
+                let _ = writeln!(s, "\"sequential.r{n}.drift\" = {d:?}");
+                let _ = writeln!(s, "\"sequential.r{n}.h\" = {h:?} # peak {p:.4} s");
+            }
+            let l = &self.config.low.sequential;
+            for (name, lane, p) in [("phase", 0, low[0]), ("position", 2, low[1])] {
+                let (d, h) = (l.drift[lane], l.h[lane]);
+                let _ = writeln!(s, "\"lowlevel.sequential.{name}_drift\" = {d:?}");
+                let _ = writeln!(
+                    s,
+                    "\"lowlevel.sequential.{name}_h\" = {h:?} # peak {p:.4} s"
+                );
+            }
         }
         s
     }
@@ -596,6 +795,20 @@ mod tests {
             one.push(x);
         }
         assert_eq!(one.peak, 0.9);
+    }
+
+    #[test]
+    fn the_drift_that_flags_the_design_level_soonest_is_chosen() {
+        // Peaks of one run per drift 0.3..0.7: large at low drifts, zero from 0.5 on.
+        let peaks: Vec<Vec<f64>> = [2.0, 0.5, 0.0, 0.0, 0.0].iter().map(|p| vec![*p]).collect();
+        // Times to flag 0.85: 0.3: 2.4/0.55 = 4.4 s; 0.4: 0.6/0.45 = 1.3 s; 0.5: 0.1/0.35 =
+        // 0.29 s; 0.6: 0.1/0.25; 0.7: 0.1/0.15: the drift 0.5 at the floor h.
+        let (d, h, p) = choose_sequential(&peaks, 0, 1.2, 0.7);
+        assert_eq!((d, h, p), (0.5, MIN_SEQUENTIAL_H, 0.0));
+        // Capped at 0.4, the best there is 0.4 with h = 1.2 * 0.5.
+        let (d, h, _) = choose_sequential(&peaks, 0, 1.2, 0.4);
+        assert_eq!(d, 0.4);
+        assert!((h - 0.6).abs() < 1e-12);
     }
 
     #[test]

@@ -119,6 +119,9 @@ pub enum Error {
     /// A fit quantile outside (0, 1).
     #[error("--fit: the quantile must be within (0, 1), got {0}")]
     BadQuantile(f64),
+    /// A largest sequential-test drift outside the grid.
+    #[error("--sequential: the largest drift must be within 0.3..0.85 of the threshold, got {0}")]
+    BadDrift(f64),
 }
 
 /// An error and its sources, joined by `: ` (what `anyhow` prints for `{:#}`).

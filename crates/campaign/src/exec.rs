@@ -37,18 +37,22 @@ pub enum Variant {
     /// ones counted as diagnoses, without high-level confirmation (derived from the full run).
     LowOnly,
     /// The integrated diagnoser with the thresholds fitted to fault-free data
-    /// (`campaigns/calibrated.toml`, [`crate::calibrated`]).
+    /// (`campaigns/calibrated.toml`, [`crate::calibrated`]) without its sequential test.
     Calibrated,
+    /// The calibrated thresholds with the sequential test (CUSUM on `|r| / th`,
+    /// [`wheeldiag_core::sequential`]) of `campaigns/calibrated.toml` beside them.
+    Sequential,
 }
 
 impl Variant {
     /// Every variant, in report order.
-    pub const ALL: [Variant; 5] = [
+    pub const ALL: [Variant; 6] = [
         Variant::Full,
         Variant::Fixed,
         Variant::HighR1R4,
         Variant::LowOnly,
         Variant::Calibrated,
+        Variant::Sequential,
     ];
 
     /// The name in `metrics.json`.
@@ -59,6 +63,7 @@ impl Variant {
             Variant::HighR1R4 => "high-r1-r4",
             Variant::LowOnly => "low-only",
             Variant::Calibrated => "calibrated",
+            Variant::Sequential => "sequential",
         }
     }
 
@@ -70,6 +75,9 @@ impl Variant {
             Variant::HighR1R4 => "high level alone, r1-r4 only (prior art [30,31])",
             Variant::LowOnly => "low level alone, no high-level confirmation",
             Variant::Calibrated => "integrated diagnoser, thresholds fitted to fault-free data",
+            Variant::Sequential => {
+                "integrated diagnoser, fitted thresholds and a sequential test (CUSUM) beside them"
+            }
         }
     }
 
@@ -93,7 +101,8 @@ impl Variant {
             }
             Variant::LowOnly => return None,
             // The built-in table is checked by a test; a broken one leaves the variant out.
-            Variant::Calibrated => c = crate::calibrated::apply(base).ok()?,
+            Variant::Calibrated => c = crate::calibrated::apply(base, false).ok()?,
+            Variant::Sequential => c = crate::calibrated::apply(base, true).ok()?,
         }
         Some(c)
     }

@@ -342,6 +342,7 @@ impl Diagnoser {
     pub fn step_vehicle(&mut self, s: &VehicleSample) -> &DiagnoserOutput {
         let changes = match self.high.as_mut() {
             Some(h) => {
+                h.hold_learning(self.sensor_reported.iter().any(Option::is_some));
                 let o: &HighLevelOutput = h.step(s);
                 o.changes
             }

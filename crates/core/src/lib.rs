@@ -11,7 +11,15 @@
 //!   vehicle rate, [`sample::MotorSample`] at the motor-control rate). Live simulation and replay
 //!   of a recording both hand the diagnoser these types and nothing else;
 //! - [`math`]: pure math that plant and diagnoser may share: Clarke/Park transforms (eqs. 31-32),
-//!   first-order filters, angle wrapping.
+//!   first-order filters, angle wrapping;
+//! - [`vehicle`], [`motor`]: the diagnoser's models of the car (eqs. 1-9) and of an IPMSM
+//!   (eqs. 30-41);
+//! - [`residual`]: r1-r12 (eqs. 10-29) and what they learn (k_x, offsets, radii, mass);
+//! - [`threshold`]: the adaptive thresholds (section 2.7) and their generalised drivers;
+//! - [`sequential`]: the CUSUM on `|r| / th` beside the thresholds;
+//! - [`isolation`]: Table 2's matrix, matching and the debounced events;
+//! - [`highlevel`], [`lowlevel`]: the two diagnosers (sections 2 and 3);
+//! - [`integrated`]: Table 6, the decision of both levels together.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -28,5 +36,6 @@ pub mod isolation;
 pub mod lowlevel;
 pub mod motor;
 pub mod residual;
+pub mod sequential;
 pub mod threshold;
 pub mod vehicle;

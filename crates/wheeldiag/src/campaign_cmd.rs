@@ -95,6 +95,7 @@ pub fn calibrate(args: CalibrateArgs, quiet: bool) -> Result<()> {
         fail_times: args.debounce,
         jobs: args.jobs,
         fit: args.fit,
+        sequential: args.sequential,
     };
     let cal = cal::calibrate(&c, &opts)?;
     let text = cal.to_toml(&args.file.display().to_string(), &opts);

@@ -185,6 +185,11 @@ pub struct CalibrateArgs {
     /// fault-free sustained residuals first, then scale them to the false-alarm budget.
     #[arg(long, value_name = "QUANTILE")]
     pub fit: Option<f64>,
+    /// Also choose the sequential test (CUSUM on |r| / threshold) from the fault-free runs: per
+    /// residual a drift among 0.3-0.7 of the threshold, up to this one (e.g. 0.7), and its
+    /// decision threshold from the runs' peak sums.
+    #[arg(long, value_name = "DRIFT")]
+    pub sequential: Option<f64>,
     /// Write the `[diagnosis]` table here (default: standard output).
     #[arg(long)]
     pub out: Option<PathBuf>,

@@ -732,7 +732,14 @@ fn baseline_variants_and_calibrated_thresholds_run_end_to_end() {
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     let variants = m["variants"].as_object().unwrap();
-    for v in ["full", "fixed", "high-r1-r4", "low-only", "calibrated"] {
+    for v in [
+        "full",
+        "fixed",
+        "high-r1-r4",
+        "low-only",
+        "calibrated",
+        "sequential",
+    ] {
         let f = &variants[v];
         assert_eq!(f["faults"].as_u64(), Some(3), "{v}");
         assert!(f.get("false_alarms_per_hour").is_some(), "{v}");

@@ -27,6 +27,8 @@
 //! | `threshold.fixed_mode` | 1: fixed thresholds, 0: adaptive (section 2.7) | switch | 0 | |
 //! | `threshold.t_hp` | T2 of the adaptive threshold (high-pass) | s | 0.1 | |
 //! | `threshold.t_lp` | T3 of the adaptive threshold (smoothing) | s | 0.3 | |
+//! | `sequential.rN.drift`, `sequential.drift` (all) | drift ν of r_N's CUSUM on `|r| / th` (`sequential`) | share of the threshold, within (0, 1) | 0.5 | Page's reference value between the fault-free level and the smallest fault to catch; `calibrate --sequential` takes the smallest of a grid that the fault-free runs barely exceed |
+//! | `sequential.rN.h` | its decision threshold (also `sequential.rA-rB.h`) | s | 0: off | from the fault-free runs' peaks (`wheeldiag calibrate --sequential`) |
 //! | `threshold.rN.c0` | constant part of r_N's threshold | r_N unit | see below | |
 //! | `threshold.rN.c1` | static gain on the exciting input | r_N unit / input unit | | |
 //! | `threshold.rN.c2` | dynamic gain T1/T2 | r_N unit / input unit | | |
@@ -59,6 +61,7 @@ use crate::residual::kx::KxSettings;
 use crate::residual::radius::RadiusSettings;
 use crate::residual::yaw_offset::YawOffsetSettings;
 use crate::residual::{COUNT, ResidualSettings};
+use crate::sequential::SequentialSettings;
 use crate::threshold::ThresholdConstants;
 
 /// Debounce settings in time units (converted with [`crate::isolation::DebounceParams::from_times`]).
@@ -93,6 +96,8 @@ pub struct HighLevelConfig {
     pub thresholds: [ThresholdConstants; COUNT],
     /// Debouncing.
     pub debounce: DebounceTimes,
+    /// The sequential test beside the thresholds (`sequential.*`, [`crate::sequential`]).
+    pub sequential: SequentialSettings<COUNT>,
 }
 
 const fn th(c0: f64, c1: f64, c2: f64, fixed: f64) -> ThresholdConstants {
@@ -191,6 +196,7 @@ impl Default for HighLevelConfig {
                 jump_up: true,
                 jump_down: true,
             },
+            sequential: SequentialSettings::OFF,
         }
     }
 }
@@ -199,6 +205,18 @@ impl Default for HighLevelConfig {
 fn residual_index(s: &str) -> Option<usize> {
     let n: usize = s.strip_prefix('r')?.parse().ok()?;
     (1..=COUNT).contains(&n).then(|| n - 1)
+}
+
+/// A sequential test's drift: within (0, 1) of the threshold.
+fn drift(key: &str, value: f64) -> Result<f64, ConfigError> {
+    if value > 0.0 && value < 1.0 {
+        Ok(value)
+    } else {
+        Err(ConfigError::invalid(
+            key,
+            "must be within (0, 1) of the threshold",
+        ))
+    }
 }
 
 impl HighLevelConfig {
@@ -244,7 +262,33 @@ impl HighLevelConfig {
             "debounce.heal_time" => self.debounce.heal_time = non_negative(name, value)?,
             "debounce.jump_up" => self.debounce.jump_up = switch(name, value)?,
             "debounce.jump_down" => self.debounce.jump_down = switch(name, value)?,
+            "sequential.drift" => self.sequential.drift = [drift(name, value)?; COUNT],
+            _ if name.starts_with("sequential.") => return self.set_sequential(name, value),
             _ => return self.set_threshold(name, value),
+        }
+        Ok(())
+    }
+
+    /// `sequential.rN.h`, `sequential.rN.drift` (and `rA-rB`).
+    fn set_sequential(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
+        let unknown = || ConfigError::unknown(name);
+        let rest = name.strip_prefix("sequential.").ok_or_else(unknown)?;
+        let (which, field) = rest.split_once('.').ok_or_else(unknown)?;
+        let (a, b) = match which.split_once('-') {
+            Some((a, b)) => (residual_index(a), residual_index(b)),
+            None => (residual_index(which), residual_index(which)),
+        };
+        let (a, b) = match (a, b) {
+            (Some(a), Some(b)) if a <= b => (a, b),
+            _ => return Err(unknown()),
+        };
+        let (v, target) = match field {
+            "h" => (non_negative(name, value)?, &mut self.sequential.h),
+            "drift" => (drift(name, value)?, &mut self.sequential.drift),
+            _ => return Err(unknown()),
+        };
+        for x in target.iter_mut().take(b + 1).skip(a) {
+            *x = v;
         }
         Ok(())
     }

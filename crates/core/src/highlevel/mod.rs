@@ -4,7 +4,8 @@
 //!
 //! Per step: conditioning of the channels (missing ones flagged and held) → residuals
 //! ([`crate::residual`]) → thresholds ([`crate::threshold`]) → pattern of evaluable residuals
-//! over threshold → isolation ([`crate::isolation::matching`]) → one debounce slot per matrix
+//! over threshold (or, with `sequential.*` set, whose CUSUM on `|r| / th` passed its decision
+//! threshold, [`crate::sequential`]) → isolation ([`crate::isolation::matching`]) → one debounce slot per matrix
 //! column plus one for `unknown` ([`crate::isolation::debounce`]).
 //!
 //! A confirmed fault whose column still contains every residual over threshold, and which has
@@ -39,8 +40,9 @@ use crate::isolation::debounce::{
 use crate::isolation::matching::{Isolation, isolate};
 use crate::isolation::matrix::{COLUMNS, SignatureMatrix, TABLE2};
 use crate::residual::inputs::InputConditioner;
-use crate::residual::{COUNT, ResidualGenerator, ResidualValues, bit, excitation};
+use crate::residual::{COUNT, ResidualGenerator, ResidualValues, bit, excitation, mass};
 use crate::sample::VehicleSample;
+use crate::sequential::{self, Cusum};
 use crate::threshold::{Drivers, Excitation, ExcitationBank};
 use crate::vehicle::VehicleModelParams;
 
@@ -93,6 +95,9 @@ pub struct HighLevelDiagnoser {
     inputs: InputConditioner,
     residuals: ResidualGenerator,
     excitation: ExcitationBank<{ excitation::COUNT }>,
+    /// Whether any residual has a sequential test ([`crate::sequential`]).
+    sequential: bool,
+    cusum: Cusum<COUNT>,
     events: EventManager<HighLevelFault, SLOTS>,
     /// Slots with an event in progress (bit k = slot k).
     failed: u16,
@@ -119,6 +124,8 @@ pub struct HighLevelDiagnoser {
     missing_run: [u16; crate::residual::inputs::CHANNELS],
     /// [`LOST_SIGNAL_TIME`] in samples.
     lost_after: u16,
+    /// Another part of the diagnoser has a fault open ([`HighLevelDiagnoser::hold_learning`]).
+    external_hold: bool,
     out: HighLevelOutput,
 }
 
@@ -198,6 +205,8 @@ impl HighLevelDiagnoser {
             inputs: InputConditioner::new(recovery, config.spike_median),
             residuals: ResidualGenerator::new(model, config.residual, dt),
             excitation: ExcitationBank::new(dt, config.threshold_t_hp, config.threshold_t_lp),
+            sequential: config.sequential.any(),
+            cusum: Cusum::new(config.sequential, dt),
             events: EventManager::new(params, ids),
             failed: 0,
             seen: [0; SLOTS],
@@ -216,6 +225,7 @@ impl HighLevelDiagnoser {
                     1
                 }
             },
+            external_hold: false,
             out: HighLevelOutput {
                 t: 0.0,
                 values: ResidualValues::default(),
@@ -269,20 +279,36 @@ impl HighLevelDiagnoser {
         }
     }
 
+    /// Holds everything the diagnoser learns (k_x, its calibration, the rolling radii, the
+    /// mass, the sensor offsets) in the coming steps while `hold`: another part of the
+    /// diagnoser (a motor's low level, Table 6) has a fault open whose wrong signal reaches the
+    /// vehicle model. Stays as set until set again.
+    #[inline]
+    pub fn hold_learning(&mut self, hold: bool) {
+        self.external_hold = hold;
+    }
+
     /// Diagnoses one vehicle sample.
     pub fn step(&mut self, s: &VehicleSample) -> &HighLevelOutput {
         let x = self.inputs.condition(s);
         // The online k_x is held while r6 fired in the last step (and for the hold time
-        // after): an accelerometer fault corrupts eq. (13)'s numerator, and the memory would
-        // leave r1-r4 wrong long after the fault (they see it through the loads anyway).
+        // after): an accelerometer fault corrupts eq. (13)'s numerator.
         self.residuals.hold_kx(self.out.over & bit(6) != 0);
-        // The rolling radii and the calibrated k_x learn nothing while an event is open either:
-        // a fault's residual dips under its threshold between confirmation and clearing, and a
-        // wheel-speed offset learnt as a radius then alarms for seconds after the fault ended.
-        self.residuals
-            .hold_radius(self.out.over != 0 || self.events.active().next().is_some());
-        self.residuals
-            .hold_mass(self.out.over, &self.out.values.r, &self.out.thresholds);
+        // Learning stops while a fault may be in the data: an event is open, here or in a
+        // motor's low level (a wrong current sensor is a wrong drive torque in eq. (13)). A
+        // fault's residual dips under its threshold between confirmation and clearing, and
+        // what is learnt then alarms for seconds after the fault ended. The rolling radii and
+        // the calibrated k_x also hold while any residual is over threshold; the fast
+        // estimates freeze unless the four wheels are alike, a road or load change that they
+        // are there to follow ([`mass::common_mode`]).
+        let event_open = self.external_hold || self.events.active().next().is_some();
+        let (over, r, th) = (self.out.over, &self.out.values.r, &self.out.thresholds);
+        self.residuals.hold_radius(over != 0 || event_open);
+        self.residuals.freeze_learning(
+            event_open && !mass::common_mode(over, r, th),
+            over == 0 && !event_open,
+        );
+        self.residuals.hold_mass(over, r, th);
         let out = &mut self.out;
         out.t = s.t;
         out.valid = x.valid;
@@ -322,6 +348,11 @@ impl HighLevelDiagnoser {
             }
         }
         let evaluable = v.evaluable;
+        if self.sequential {
+            let z: [f64; COUNT] =
+                core::array::from_fn(|j| sequential::normalised(v.r[j], out.thresholds[j]));
+            over |= self.cusum.update(&z, u32::from(evaluable)) as u16;
+        }
         over &= evaluable;
         out.over = over;
 

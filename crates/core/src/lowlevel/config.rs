@@ -3,6 +3,8 @@
 //!
 //! | name | meaning | unit | default |
 //! | --- | --- | --- | --- |
+//! | `lowlevel.sequential.phase_drift`, `lowlevel.sequential.position_drift` (`lowlevel.sequential.drift`: all) | drift ν of the CUSUM on envelope / threshold ([`crate::sequential`]) of r13 and r14, and of `|r_θ|` | share of the threshold | 0.5 |
+//! | `lowlevel.sequential.phase_h`, `lowlevel.sequential.position_h` | its decision thresholds for r13 and r14, and for `|r_θ|` | s | 0: off |
 //! | `lowlevel.filter.tc` | low-pass of the phase residuals against sensor noise | s | 2e-4 |
 //! | `lowlevel.envelope.tc` | decay of the residual envelope and of the threshold's hold | s | 0.03 |
 //! | `lowlevel.observer.correction_tc` | output injection of the model current (0: off) | s | 0 |
@@ -72,6 +74,7 @@
 use crate::highlevel::ConfigError;
 use crate::highlevel::DebounceTimes;
 use crate::motor::MotorModel;
+use crate::sequential::SequentialSettings;
 
 use super::voltage_error::VoltageErrorSettings;
 
@@ -132,6 +135,9 @@ pub struct LowLevelConfig {
     pub recovery_time: f64,
     /// Debouncing (`lowlevel.debounce.*`).
     pub debounce: DebounceTimes,
+    /// The sequential test beside the thresholds ([`crate::sequential`]) of the envelopes of
+    /// r13, r14 and `|r_θ|` (`lowlevel.sequential.*`).
+    pub sequential: SequentialSettings<3>,
 }
 
 impl Default for LowLevelConfig {
@@ -169,6 +175,7 @@ impl Default for LowLevelConfig {
                 jump_up: true,
                 jump_down: true,
             },
+            sequential: SequentialSettings::OFF,
         }
     }
 }
@@ -280,6 +287,33 @@ impl LowLevelConfig {
             "debounce.heal_time" => self.debounce.heal_time = nonneg(value)?,
             "debounce.jump_up" => self.debounce.jump_up = switch(name, value)?,
             "debounce.jump_down" => self.debounce.jump_down = switch(name, value)?,
+            "sequential.drift" | "sequential.phase_drift" | "sequential.position_drift" => {
+                let v = if value > 0.0 && value < 1.0 {
+                    value
+                } else {
+                    return Err(ConfigError::invalid(name, "must be within (0, 1)"));
+                };
+                let lanes = match name {
+                    "sequential.phase_drift" => 0..2,
+                    "sequential.position_drift" => 2..3,
+                    _ => 0..3,
+                };
+                for d in self
+                    .sequential
+                    .drift
+                    .iter_mut()
+                    .take(lanes.end)
+                    .skip(lanes.start)
+                {
+                    *d = v;
+                }
+            }
+            "sequential.phase_h" => {
+                let h = nonneg(value)?;
+                self.sequential.h[0] = h;
+                self.sequential.h[1] = h;
+            }
+            "sequential.position_h" => self.sequential.h[2] = nonneg(value)?,
             _ => return Err(ConfigError::unknown(name)),
         }
         Ok(())

@@ -32,6 +32,11 @@
 //! [`HOLD_PATTERNS`] (a position fault whose r14 envelope dips is not re-isolated as a
 //! phase-a fault).
 //!
+//! With `lowlevel.sequential.*` set, a CUSUM on each envelope over its threshold
+//! ([`crate::sequential`]) runs beside the three comparisons and sets the same flag when its sum
+//! passes its decision threshold: a persistent fault under the threshold is flagged after
+//! `h / (z − ν)` seconds and isolated by the same table.
+//!
 //! Missing channels (NaN) are held (the angle is extrapolated with the held speed); steps with
 //! a missing channel, and `lowlevel.gate.recovery_time` after one, are not evaluable: the
 //! debounce counters hold, so a short dropout neither raises nor heals. A sensor that has
@@ -58,6 +63,7 @@ use crate::math::angle::wrap_2pi;
 use crate::math::park::Dq;
 use crate::motor::MotorModel;
 use crate::sample::MotorSample;
+use crate::sequential::{self, Cusum};
 use position::{PositionResidual, PositionThreshold};
 use residual::{Corrections, ResidualGenerator};
 use threshold::{Threshold, Uncertainty};
@@ -169,6 +175,10 @@ pub struct LowLevelDiagnoser {
     held: Held,
     recovery_steps: u32,
     recovery: u32,
+    /// Whether the sequential test runs ([`crate::sequential`]).
+    sequential: bool,
+    /// Its sums of the r13, r14 and `|r_θ|` envelopes.
+    cusum: Cusum<3>,
     dropped: bool,
     /// Sensors (slot bits) that have delivered a good sample.
     delivered: u8,
@@ -247,6 +257,8 @@ impl LowLevelDiagnoser {
             },
             // Not evaluable until the model has been initialised and has settled once.
             recovery: u32::MAX,
+            sequential: config.sequential.any(),
+            cusum: Cusum::new(config.sequential, dt),
             dropped: false,
             delivered: 0,
             missing_run: [0; SLOTS],
@@ -459,6 +471,17 @@ impl LowLevelDiagnoser {
             flags = (u8::from(l13 > th) * L1)
                 | (u8::from(l14 > th) * L2)
                 | (u8::from(libm::fabs(r_theta) > th_theta) * LT);
+        }
+        if self.sequential {
+            let z = [
+                sequential::normalised(l13, th),
+                sequential::normalised(l14, th),
+                sequential::normalised(r_theta, th_theta),
+            ];
+            let seq = self.cusum.update(&z, if evaluable { 0b111 } else { 0 });
+            flags |= (u8::from(seq & 1 != 0) * L1)
+                | (u8::from(seq & 2 != 0) * L2)
+                | (u8::from(seq & 4 != 0) * LT);
         }
         out.flags = flags;
         out.changes.clear();

@@ -1,6 +1,7 @@
 //! The hold of a slowly learnt estimate: after a residual was over threshold, the estimate
 //! must not learn for a while, so that the filtered inputs carry no trace of what caused it
-//! when learning resumes (`k_x`, the calibrated `k_x`, the rolling radii, the mass).
+//! when learning resumes (`k_x`, the calibrated `k_x`, the rolling radii, the mass, the sensor
+//! offsets).
 
 /// Counts down the steps for which an estimate is held.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

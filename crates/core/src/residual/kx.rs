@@ -103,6 +103,16 @@ impl KxEstimator {
         self.k
     }
 
+    /// Restarts the estimate from `k` (clamped), keeping the memory's weight: the memory
+    /// then holds `k` as if it had been observed all along. For a memory that a fault may have
+    /// reached (see [`super::ResidualGenerator::freeze_learning`]).
+    pub fn restart(&mut self, k: f64) {
+        if k.is_finite() {
+            self.k = k.clamp(self.min, self.max);
+            self.s_yp = self.k * self.s_pp;
+        }
+    }
+
     /// Whether the last update changed the estimate (k_x observable).
     #[inline]
     pub fn observable(&self) -> bool {

@@ -279,6 +279,12 @@ pub struct ResidualGenerator {
     last_r6: f64,
     /// The hold of the online `k_x` (see [`ResidualGenerator::hold_kx`]).
     kx_hold: Hold,
+    /// Freeze of the online `k_x` and the offsets ([`Self::freeze_learning`]) and its tail.
+    learn_hold: Hold,
+    /// [`Self::freeze_learning`] was asked for in the last step.
+    frozen: bool,
+    /// The online `k_x` of the last clean step ([`Self::freeze_learning`]).
+    kx_clean: f64,
     /// Consecutive samples with straight-ahead steering.
     straight_for: u32,
     /// Samples of straight-ahead steering before the offsets are learnt.
@@ -308,6 +314,9 @@ impl ResidualGenerator {
             vc_filter: crate::math::filter::LowPassBank::new(dt, s.filter_tc),
             last_r6: 0.0,
             kx_hold: Hold::new(holdoff_samples(s.kx.hold_time, dt)),
+            learn_hold: Hold::new(holdoff_samples(s.radius.hold_time, dt)),
+            frozen: false,
+            kx_clean: p.k_x,
             straight_holdoff: holdoff_samples(s.straight_holdoff, dt),
             // A run counts as having started straight, but the first half of the hold-off
             // is waited for all the same: the filters' start-up transient is not an offset.
@@ -338,6 +347,29 @@ impl ResidualGenerator {
             self.radius.hold(0b1111);
             self.kx_cal.hold();
         }
+    }
+
+    /// Freezes what is learnt fast (the online `k_x`, the yaw-rate and accelerometer offsets,
+    /// the mass) while `freeze` and for the rolling-radius hold time after: a fault is open,
+    /// and a faulty signal (a wrong drive torque in eq. (13), a wrong `a_x`, `v_x` or yaw rate)
+    /// must not be learnt. `clean`: no residual over threshold and no event open in the last
+    /// step. When a freeze begins, the online `k_x`, whose 0.3 s memory the fault reached
+    /// within the debounce, restarts from its value of the last clean step: left alone, a
+    /// `k_x` driven into its clamp stays there through every stretch of coasting after the
+    /// fault (where it is not observable) and alarms r1-r4 seconds later.
+    #[inline]
+    pub fn freeze_learning(&mut self, freeze: bool, clean: bool) {
+        if clean {
+            self.kx_clean = self.kx.value();
+        }
+        if freeze {
+            if !self.frozen {
+                self.kx.restart(self.kx_clean);
+            }
+            self.learn_hold.start();
+            self.mass.hold();
+        }
+        self.frozen = freeze;
     }
 
     /// Holds the online mass fit for the rolling-radius hold time from now when residuals are
@@ -372,12 +404,13 @@ impl ResidualGenerator {
         } else {
             self.straight_for = 0;
         }
+        let learning_held = self.learn_hold.tick();
         let yaw_ok = self.straight_for >= self.straight_holdoff
             && x.valid & YAW_DEPS == YAW_DEPS
             && x.vx >= v_gate;
-        let offset = self
-            .yaw_offset
-            .update(f.yaw_rate, self.last_yaw_est, yaw_ok);
+        let offset =
+            self.yaw_offset
+                .update(f.yaw_rate, self.last_yaw_est, yaw_ok && !learning_held);
         // Front wheels' angle to the body and the lateral speed, for the front wheel-frame
         // speeds, from the measured yaw rate and lateral acceleration by the steady axle
         // balances (not from the steering sensor, so that δ stays out of r1-r4, r9-r12 as in
@@ -407,7 +440,7 @@ impl ResidualGenerator {
         let delta = self.radius.offsets();
         let kappa = [0, 1, 2, 3].map(|i| raw_kappa[i] - delta[i]);
         // r6 = a_x − v̇_x (+ ψ̇ v_y) while driving straight is the accelerometer's offset.
-        let ax_ok = yaw_ok && x.valid & ch::AX != 0;
+        let ax_ok = yaw_ok && !learning_held && x.valid & ch::AX != 0;
         let ax_offset = self.ax_offset.update(self.last_r6, 0.0, ax_ok);
         let ax = f.ax - ax_offset;
         // Eq. (8) scales with the mass (static loads, pitch and roll transfer alike).
@@ -442,7 +475,8 @@ impl ResidualGenerator {
         // that an accelerometer fault does not hold k_x.
         let longitudinal = libm::fabs(y) > libm::fabs(mass * self.last_yaw_est * f.vx);
         let kx_held = self.kx_hold.tick();
-        let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && !kx_held;
+        let kx_inputs =
+            usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && !kx_held && !learning_held;
         let kx = self.kx.update(y, phi, kx_inputs);
         self.kx_cal.update(kx, self.kx.observable());
         let kx_known = self.kx_cal.value();

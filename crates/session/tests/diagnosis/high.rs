@@ -623,3 +623,47 @@ end = 5.9245
     let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 6.9245).collect();
     assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
 }
+
+#[test]
+fn a_current_sensor_dropout_is_not_learnt_as_k_x() {
+    // broad-000269: phase a of the rear-right current sensor drops out from 2.23 s to 3.06 s
+    // at 5 m/s. The wrong drive torque drove the online k_x from 0.95 into its clamp (0.2)
+    // within the debounce; coasting after the fault left it unobservable there, and r3, r4
+    // alarmed `unknown` from 5.9 s to 7.6 s.
+    let body = r#"
+[vehicle]
+cg_height = 0.5985
+mass = 1861.4
+rolling_resistance = 0.00569
+yaw_inertia = 3890.1
+[road]
+mu = 0.929
+[initial]
+vx = 5.3305
+[driver]
+speed = [[0.0, 5.3305], [10.0, 3.4165]]
+[sensors]
+noise = true
+[[fault]]
+target = "motor.rr.current_a"
+kind = "dropout"
+value = 0.0
+start = 2.2315
+end = 3.0587
+"#;
+    let text = format!(
+        "{}\n{}\n",
+        drive("broad-000269", 10.0, 1140933455, body),
+        calibrated_table()
+    );
+    let d = diagnose(&text);
+    let found = answer(&d, 2.2315, 3.0587).map(|e| e.fault.clone());
+    assert_eq!(
+        found.as_deref(),
+        Some("motor.rr.current_a"),
+        "{:#?}",
+        d.events
+    );
+    let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 4.5).collect();
+    assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
+}
