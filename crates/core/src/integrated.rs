@@ -41,6 +41,7 @@
 //! wheel order ([`crate::lowlevel::r13_bit`]); [`residual_names`] gives the names of
 //! `diagnosis.json` (`r13.fl`, ..., `r13.bench`).
 
+use crate::dem::DemConfig;
 use crate::highlevel::{
     ConfigError, HighLevelConfig, HighLevelDiagnoser, HighLevelFault, HighLevelOutput,
 };
@@ -78,14 +79,17 @@ pub fn residual_names(mask: u32, bench: bool) -> impl Iterator<Item = &'static s
         })
 }
 
-/// Settings of both levels. [`DiagnoserConfig::set`] sends `lowlevel.*` names to
-/// [`LowLevelConfig::set`] and every other name to [`HighLevelConfig::set`].
+/// Settings of both levels and of the event memory. [`DiagnoserConfig::set`] sends
+/// `lowlevel.*` names to [`LowLevelConfig::set`], `dem.*` names to [`DemConfig::set`] and
+/// every other name to [`HighLevelConfig::set`].
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct DiagnoserConfig {
     /// High level.
     pub high: HighLevelConfig,
     /// Low level (the same for every motor).
     pub low: LowLevelConfig,
+    /// The event memory's operation-cycle status ([`crate::dem`]).
+    pub dem: DemConfig,
 }
 
 impl DiagnoserConfig {
@@ -93,6 +97,8 @@ impl DiagnoserConfig {
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
         if name.starts_with("lowlevel.") {
             self.low.set(name, value)
+        } else if name.starts_with("dem.") {
+            self.dem.set(name, value)
         } else {
             self.high.set(name, value)
         }

@@ -11,7 +11,9 @@
 //!   vehicle rate, [`sample::MotorSample`] at the motor-control rate). Live simulation and replay
 //!   of a recording both hand the diagnoser these types and nothing else;
 //! - [`math`]: pure math that plant and diagnoser may share: Clarke/Park transforms (eqs. 31-32),
-//!   first-order filters, angle wrapping.
+//!   first-order filters, angle wrapping;
+//! - [`dem`]: the event memory: AUTOSAR DEM / ISO 14229-1 DTC status bytes per operation
+//!   cycle (pending, confirmed, healing, aging) from the debounced test results.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -22,6 +24,7 @@ pub mod sample;
 
 pub use id::{FaultKind, FaultTarget, MotorId, ParseIdError, Wheel};
 pub use sample::{MotorSample, VehicleSample};
+pub mod dem;
 pub mod highlevel;
 pub mod integrated;
 pub mod isolation;

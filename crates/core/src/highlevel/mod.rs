@@ -249,6 +249,25 @@ impl HighLevelDiagnoser {
         &self.events
     }
 
+    /// The slots whose test passed in the last step (bit k = slot k): the debouncer is
+    /// passed and every residual of the slot's Table 2 column was evaluable (for `unknown`:
+    /// some residual was). What the event memory ([`crate::dem`]) counts as a completed test.
+    pub fn passing(&self) -> u16 {
+        let evaluable = self.out.values.evaluable;
+        let passed = self.events.passed();
+        let mut mask = 0u16;
+        for c in 0..SLOTS {
+            let ok = match TABLE2.columns.get(c) {
+                Some(col) => col & evaluable == *col,
+                None => evaluable != 0,
+            };
+            if ok && passed & (1 << c) != 0 {
+                mask |= 1 << c;
+            }
+        }
+        mask
+    }
+
     /// The output of the last step.
     pub fn output(&self) -> &HighLevelOutput {
         &self.out

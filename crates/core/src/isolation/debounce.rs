@@ -342,6 +342,18 @@ impl<F: Copy, const N: usize> EventManager<F, N> {
         self.debouncers.get(slot)
     }
 
+    /// The slots whose debouncer is [`DebounceStatus::Passed`] (bit k = slot k; slots past 31
+    /// are not reported): the qualified "test passed" of the DEM ([`crate::dem`]).
+    pub fn passed(&self) -> u32 {
+        let mut mask = 0u32;
+        for (k, d) in self.debouncers.iter().enumerate().take(32) {
+            if d.status == DebounceStatus::Passed {
+                mask |= 1 << k;
+            }
+        }
+        mask
+    }
+
     /// The fault id of each slot.
     pub fn ids(&self) -> &[F; N] {
         &self.ids

@@ -297,6 +297,17 @@ impl LowLevelDiagnoser {
         self.tolerable = tolerable;
     }
 
+    /// The slots whose test passed in the last step (bit k = slot k): the flags were judged
+    /// ([`LowLevelOutput::evaluable`]) and the slot's debouncer is passed. What the event
+    /// memory ([`crate::dem`]) counts as a completed test.
+    pub fn passing(&self) -> u8 {
+        if self.out.evaluable {
+            (self.events.passed() as u8) & ALL_SENSORS
+        } else {
+            0
+        }
+    }
+
     /// The output of the last step.
     pub fn output(&self) -> &LowLevelOutput {
         &self.out
