@@ -402,6 +402,7 @@ mod tests {
             cleared_at: cleared,
             residuals: vec![],
             candidates: None,
+            dem: None,
         }
     }
 

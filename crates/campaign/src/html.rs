@@ -1,5 +1,5 @@
 //! `index.html` of a campaign: the headline numbers per diagnoser variant, the confusion
-//! matrix as a heat map, the delay distributions, detection rate against fault magnitude per
+//! matrix as a heat map, the delay distributions, the fault-detection times against the FTTIs, detection rate against fault magnitude per
 //! target family and the worst runs with the command that re-runs each one. One
 //! self-contained page (figures as base64 PNG data URIs), from `templates/campaign.html`.
 
@@ -61,6 +61,21 @@ struct Worst {
 }
 
 #[derive(Serialize)]
+struct FdtiRow {
+    group: String,
+    targets: String,
+    ftti: String,
+    budget: String,
+    faults: usize,
+    detected: usize,
+    p50: String,
+    p90: String,
+    max: String,
+    within_budget: String,
+    within_ftti: usize,
+}
+
+#[derive(Serialize)]
 struct Page {
     name: String,
     description: String,
@@ -73,6 +88,8 @@ struct Page {
     columns: Vec<String>,
     rows: Vec<Row>,
     delay_figure: Option<String>,
+    reaction: String,
+    fdti: Vec<FdtiRow>,
     magnitude_figures: Vec<Image>,
     worst: Vec<Worst>,
 }
@@ -306,6 +323,25 @@ pub fn render(
         columns,
         rows,
         delay_figure: delay_figure(records)?,
+        reaction: ms(Some(m.fdti.reaction_ms)),
+        fdti: m
+            .fdti
+            .groups
+            .iter()
+            .map(|g| FdtiRow {
+                group: g.group.into(),
+                targets: g.targets.into(),
+                ftti: ms(Some(g.ftti_ms)),
+                budget: ms(Some(g.budget_ms)),
+                faults: g.faults,
+                detected: g.detected,
+                p50: ms(g.fdti_ms.p50),
+                p90: ms(g.fdti_ms.p90),
+                max: ms(g.fdti_ms.max),
+                within_budget: format!("{} ({})", g.within_budget, pct(g.within_budget_share)),
+                within_ftti: g.within_ftti,
+            })
+            .collect(),
         magnitude_figures: magnitude_figures(&m.full)?,
         worst: m
             .worst

@@ -101,7 +101,7 @@ pub fn write(
     let mut f = std::io::BufWriter::new(std::fs::File::create(p.join("runs.jsonl"))?);
     f.write_all(records_jsonl(records)?.as_bytes())?;
     f.flush()?;
-    let m = metrics::metrics(&c.spec.name, c.spec.seed, records);
+    let m = metrics::metrics_with(&c.spec.name, c.spec.seed, records, &c.spec.ftti);
     std::fs::write(
         p.join("metrics.json"),
         serde_json::to_string_pretty(&m)? + "\n",

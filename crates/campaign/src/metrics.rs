@@ -11,13 +11,17 @@
 //! - `delay_ms`: detection delays (earliest answering event − start) of the detected faults,
 //!   nearest-rank percentiles (Hyndman & Fan 1996, definition 1), ms;
 //! - `confusion`: injected target → what the earliest answering event names (a target,
-//!   `unknown`, or `missed`) → count.
+//!   `unknown`, or `missed`) → count;
+//! - `fdti`: per FTTI group (`[ftti]` of the campaign file, [`crate::spec::FTTI_GROUPS`]) the
+//!   fault-detection times (the detection delays of the full diagnoser) against the group's
+//!   FTTI: their statistics, and how many faults were detected within `FTTI - reaction`
+//!   (`within_budget`; its share of all the group's faults, a miss counting as late).
 //!
 //! Every sum runs over the records in index order, so the file is the same byte for byte
 //! however the runs were scheduled or sharded.
 
 use crate::exec::{RunRecord, Variant};
-use crate::spec::family;
+use crate::spec::{FTTI_GROUPS, Ftti, family, ftti_group};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use wheeldiag_session::score::{InjectedFault, RunScore, score};
@@ -161,6 +165,93 @@ pub struct VariantMetrics {
     pub detection_vs_magnitude: BTreeMap<String, BTreeMap<String, Vec<MagnitudeBin>>>,
 }
 
+/// Fault-detection times of one FTTI group against its FTTI.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FdtiGroup {
+    /// The `[ftti]` key (`torque`, `current`, `position`, `wheel_speed`, `vehicle`).
+    pub group: &'static str,
+    /// The targets it covers.
+    pub targets: &'static str,
+    /// Its FTTI, ms.
+    pub ftti_ms: f64,
+    /// FTTI minus the reaction time: the detection-time budget, ms.
+    pub budget_ms: f64,
+    /// Injected faults of the group.
+    pub faults: usize,
+    /// Detected ones (their detection times are `fdti_ms`).
+    pub detected: usize,
+    /// The fault-detection times (detection delays), ms.
+    pub fdti_ms: Delays,
+    /// Faults detected within the budget.
+    pub within_budget: usize,
+    /// within_budget / faults.
+    pub within_budget_share: Option<f64>,
+    /// Faults detected within the FTTI itself.
+    pub within_ftti: usize,
+}
+
+/// Fault-detection times against the FTTIs (`metrics.json` `fdti`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Fdti {
+    /// The reaction time stated, ms.
+    pub reaction_ms: f64,
+    /// The groups with at least one injected fault, in [`FTTI_GROUPS`] order.
+    pub groups: Vec<FdtiGroup>,
+}
+
+/// Tolerance of the budget comparison, s (delays are differences of sample times).
+const FDTI_TOLERANCE: f64 = 1e-9;
+
+/// The FDTI statistics of `variant` over `records` (sorted by index).
+pub fn fdti(records: &[RunRecord], variant: &str, ftti: &Ftti) -> Fdti {
+    // Per group: faults, and the delays of the detected ones (s).
+    let mut tally: Vec<(usize, Vec<f64>)> = vec![(0, Vec::new()); FTTI_GROUPS.len()];
+    for r in records.iter().filter(|r| r.error.is_none()) {
+        let faults = injected(r);
+        let events = r.events.get(variant).map(Vec::as_slice).unwrap_or(&[]);
+        let s = score(&faults, events, r.plan.duration);
+        for (fs, pf) in s.faults.iter().zip(&r.plan.faults) {
+            let g = ftti_group(&pf.target);
+            let Some(t) = FTTI_GROUPS
+                .iter()
+                .position(|(n, _)| *n == g)
+                .and_then(|i| tally.get_mut(i))
+            else {
+                continue;
+            };
+            t.0 += 1;
+            t.1.extend(fs.delay);
+        }
+    }
+    let groups = FTTI_GROUPS
+        .iter()
+        .zip(tally)
+        .filter(|(_, (n, _))| *n > 0)
+        .map(|(&(group, targets), (faults, delays))| {
+            let f = ftti.of(group);
+            let budget = f - ftti.reaction;
+            let within = |limit: f64| delays.iter().filter(|d| **d <= limit + FDTI_TOLERANCE).count();
+            let within_budget = within(budget);
+            FdtiGroup {
+                group,
+                targets,
+                ftti_ms: f * 1e3,
+                budget_ms: budget * 1e3,
+                faults,
+                detected: delays.len(),
+                fdti_ms: Delays::of(&delays),
+                within_budget,
+                within_budget_share: ratio(within_budget, faults),
+                within_ftti: within(f),
+            }
+        })
+        .collect();
+    Fdti {
+        reaction_ms: ftti.reaction * 1e3,
+        groups,
+    }
+}
+
 /// A run worth a look, with how to re-run it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct WorstRun {
@@ -201,6 +292,8 @@ pub struct Metrics {
     pub variants: BTreeMap<String, VariantMetrics>,
     /// The worst runs of the full diagnoser, worst first.
     pub worst: Vec<WorstRun>,
+    /// Fault-detection times of the full diagnoser against the FTTIs.
+    pub fdti: Fdti,
 }
 
 /// How many worst runs are listed.
@@ -433,8 +526,14 @@ pub fn worst_runs(records: &[RunRecord], variant: &str, n: usize) -> Vec<WorstRu
     out
 }
 
-/// The metrics of `records` (sorted by index), for every variant present.
+/// The metrics of `records` (sorted by index), for every variant present, the detection
+/// times judged against the default FTTIs ([`Ftti::default`]).
 pub fn metrics(name: &str, seed: u64, records: &[RunRecord]) -> Metrics {
+    metrics_with(name, seed, records, &Ftti::default())
+}
+
+/// [`metrics`] with the campaign's `[ftti]`.
+pub fn metrics_with(name: &str, seed: u64, records: &[RunRecord], ftti: &Ftti) -> Metrics {
     let ok: Vec<&RunRecord> = records.iter().filter(|r| r.error.is_none()).collect();
     let full = Variant::Full.as_str();
     let mut names: Vec<String> = Vec::new();
@@ -468,6 +567,7 @@ pub fn metrics(name: &str, seed: u64, records: &[RunRecord]) -> Metrics {
             .unwrap_or_else(|| variant_metrics(records, full)),
         variants,
         worst: worst_runs(records, full, WORST),
+        fdti: fdti(records, full, ftti),
     }
 }
 
@@ -485,6 +585,7 @@ mod tests {
             cleared_at: None,
             residuals: vec![],
             candidates: None,
+            dem: None,
         }
     }
 
@@ -581,6 +682,63 @@ mod tests {
         let order: Vec<u64> = m.worst.iter().map(|w| w.index).collect();
         assert_eq!(order[..4], [0, 4, 2, 1]);
         assert!(m.variants.is_empty());
+    }
+
+    /// FDTI on hand-made outcomes: torque faults detected after 40, 100, 180, 300 ms and
+    /// one missed, against the default 200 ms FTTI and 50 ms reaction (budget 150 ms); a
+    /// vehicle-sensor fault against a campaign's own FTTI.
+    #[test]
+    fn fdti_statistics_against_the_ftti_on_hand_made_runs() {
+        let torque = |i: u64, delay: Option<f64>| {
+            rec(
+                i,
+                Some(("motor.fl.torque", 2.0, 4.0)),
+                delay
+                    .map(|d| ev("motor.fl.torque", 2.0 + d))
+                    .into_iter()
+                    .collect(),
+            )
+        };
+        let mut records = vec![
+            torque(0, Some(0.04)),
+            torque(1, Some(0.1)),
+            torque(2, Some(0.18)),
+            torque(3, Some(0.3)),
+            torque(4, None),
+            // A wrong isolation still detects: its delay counts.
+            rec(5, Some(("sensor.ax", 1.0, 3.0)), vec![ev("sensor.ay", 1.2)]),
+            rec(6, None, vec![]),
+        ];
+        let m = metrics("t", 1, &records);
+        assert_eq!(m.fdti.reaction_ms, 50.0);
+        let groups: Vec<&str> = m.fdti.groups.iter().map(|g| g.group).collect();
+        assert_eq!(groups, ["torque", "vehicle"]);
+        let t = &m.fdti.groups[0];
+        assert_eq!((t.ftti_ms, t.budget_ms), (200.0, 150.0));
+        assert_eq!((t.faults, t.detected), (5, 4));
+        assert_eq!((t.within_budget, t.within_ftti), (2, 3));
+        assert_eq!(t.within_budget_share, Some(0.4));
+        let d = &t.fdti_ms;
+        assert_eq!(d.count, 4);
+        assert!((d.p50.unwrap() - 100.0).abs() < 1e-6, "{d:?}");
+        assert!((d.p90.unwrap() - 300.0).abs() < 1e-6 && d.max == d.p90, "{d:?}");
+        // sensor.ax after 200 ms: late for the default 500 ms? No: within 450 ms.
+        let v = &m.fdti.groups[1];
+        assert_eq!((v.ftti_ms, v.faults, v.within_budget), (500.0, 1, 1));
+        // The campaign's own FTTI: vehicle 0.22 s, reaction 0.05 s: 200 ms is late for the
+        // budget (170 ms) but within the FTTI.
+        let ftti = Ftti {
+            groups: [0.2, 0.5, 0.5, 0.5, 0.22],
+            reaction: 0.05,
+        };
+        let m = metrics_with("t", 1, &records, &ftti);
+        let v = &m.fdti.groups[1];
+        assert_eq!((v.within_budget, v.within_ftti), (0, 1));
+        assert_eq!(v.within_budget_share, Some(0.0));
+        // A failed run is left out; no faults, no groups.
+        records.truncate(0);
+        records.push(rec(0, None, vec![]));
+        assert!(metrics("t", 1, &records).fdti.groups.is_empty());
     }
 
     #[test]

@@ -178,6 +178,65 @@ pub struct CampaignSpec {
     pub diagnosis: BTreeMap<String, toml::Value>,
     /// Faults.
     pub faults: FaultRanges,
+    /// `[ftti]`: the fault-tolerant time intervals the detection times are judged against.
+    pub ftti: Ftti,
+}
+
+/// The target groups whose detection times are judged against an FTTI, in report order:
+/// (`[ftti]` key, what it covers).
+pub const FTTI_GROUPS: [(&str, &str); 5] = [
+    ("torque", "motor.W.torque"),
+    ("current", "motor.W.current_a, motor.W.current_b"),
+    ("position", "motor.W.position"),
+    ("wheel_speed", "sensor.wheel_speed.W"),
+    ("vehicle", "sensor.ax, ay, yaw_rate, vx, vx_gps, steer"),
+];
+
+/// The FTTI group (a key of [`FTTI_GROUPS`]) of a target.
+pub fn ftti_group(target: &str) -> &'static str {
+    if target.ends_with(".torque") {
+        "torque"
+    } else if target.ends_with(".current_a") || target.ends_with(".current_b") {
+        "current"
+    } else if target.ends_with(".position") {
+        "position"
+    } else if target.starts_with("sensor.wheel_speed.") {
+        "wheel_speed"
+    } else {
+        "vehicle"
+    }
+}
+
+/// `[ftti]`: fault-tolerant time interval per target group and the reaction time, s. A fault
+/// counts as detected in time if it was detected within `FTTI - reaction`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ftti {
+    /// Per group of [`FTTI_GROUPS`], in that order, s.
+    pub groups: [f64; 5],
+    /// The time the reaction to a detected fault needs (degradation, torque cut), s.
+    pub reaction: f64,
+}
+
+impl Default for Ftti {
+    /// 200 ms for drive torque (NXP's figure for EV traction over-torque at ASIL D), 500 ms
+    /// for every other group; 50 ms reaction.
+    fn default() -> Self {
+        Ftti {
+            groups: [0.2, 0.5, 0.5, 0.5, 0.5],
+            reaction: 0.05,
+        }
+    }
+}
+
+impl Ftti {
+    /// The FTTI of `group` (a key of [`FTTI_GROUPS`]), s.
+    pub fn of(&self, group: &str) -> f64 {
+        FTTI_GROUPS
+            .iter()
+            .position(|(g, _)| *g == group)
+            .and_then(|i| self.groups.get(i).copied())
+            .unwrap_or(0.5)
+    }
 }
 
 /// A campaign that cannot run, with where and why.
@@ -232,6 +291,7 @@ struct RawCampaign {
     diagnosis: Option<BTreeMap<String, Spanned<toml::Value>>>,
     faults: Option<RawFaults>,
     magnitude: Option<BTreeMap<String, Spanned<RawKindRanges>>>,
+    ftti: Option<BTreeMap<String, Spanned<f64>>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -279,6 +339,77 @@ struct RawFaults {
     onset: Option<Spanned<RawRange>>,
     duration: Option<Spanned<RawRange>>,
     permanent: Option<Spanned<f64>>,
+}
+
+/// `[ftti]`: `default` (for the groups not named; 0.5 s), one key per group of
+/// [`FTTI_GROUPS`] (`torque` 0.2 s unless given), `reaction` (0.05 s); every value finite and
+/// > 0, the reaction shorter than every FTTI.
+fn ftti(cx: &Ctx<'_>, raw: BTreeMap<String, Spanned<f64>>) -> Result<Ftti, SpecError> {
+    let mut out = Ftti::default();
+    let mut set = [false; 5];
+    for (k, v) in &raw {
+        let x = *v.get_ref();
+        let key = format!("ftti.{k}");
+        if !(x.is_finite() && x > 0.0) {
+            return Err(cx.err(v, &key, format!("a time > 0 s, got {x}")));
+        }
+        match k.as_str() {
+            "default" => {}
+            "reaction" => out.reaction = x,
+            g => match FTTI_GROUPS.iter().position(|(n, _)| *n == g) {
+                Some(i) => {
+                    if let (Some(slot), Some(done)) = (out.groups.get_mut(i), set.get_mut(i)) {
+                        *slot = x;
+                        *done = true;
+                    }
+                }
+                None => {
+                    return Err(cx.err(
+                        v,
+                        &key,
+                        "unknown key (expected default, reaction, torque, current, position, \
+                         wheel_speed or vehicle)",
+                    ));
+                }
+            },
+        }
+    }
+    if let Some(d) = raw.get("default") {
+        for (i, (g, _)) in FTTI_GROUPS.iter().enumerate() {
+            // The torque FTTI stays 200 ms unless named itself.
+            if *g != "torque" && !set.get(i).copied().unwrap_or(true) {
+                if let Some(slot) = out.groups.get_mut(i) {
+                    *slot = *d.get_ref();
+                }
+            }
+        }
+    }
+    if let Some((i, f)) = out
+        .groups
+        .iter()
+        .enumerate()
+        .find(|(_, f)| **f <= out.reaction)
+    {
+        let group = FTTI_GROUPS.get(i).map_or("", |g| g.0);
+        let at = raw
+            .get(group)
+            .or_else(|| raw.get("reaction"))
+            .or_else(|| raw.get("default"));
+        let msg = format!(
+            "the reaction time {} s must be shorter than the FTTI of {group} ({f} s)",
+            out.reaction
+        );
+        return Err(match at {
+            Some(v) => cx.err(v, "ftti.reaction", msg),
+            None => SpecError {
+                origin: cx.origin.to_string(),
+                line: None,
+                key: "ftti.reaction".into(),
+                message: msg,
+            },
+        });
+    }
+    Ok(out)
 }
 
 /// The family of a target: the wheel replaced by `W` (`motor.W.torque`, `sensor.wheel_speed.W`).
@@ -722,6 +853,7 @@ impl CampaignSpec {
                 ),
             });
         }
+        let ftti = ftti(&cx, raw.ftti.unwrap_or_default())?;
         Ok(CampaignSpec {
             name,
             description: raw.description.unwrap_or_default(),
@@ -745,6 +877,7 @@ impl CampaignSpec {
                 permanent,
                 magnitude,
             },
+            ftti,
         })
     }
 
@@ -763,6 +896,39 @@ impl CampaignSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn spec(extra: &str) -> Result<CampaignSpec, SpecError> {
+        CampaignSpec::parse(&format!("name = \"x\"\nruns = 3\n{extra}"), "c")
+    }
+
+    #[test]
+    fn ftti_defaults_and_overrides() {
+        let f = spec("").unwrap().ftti;
+        assert_eq!(f, Ftti::default());
+        assert_eq!((f.of("torque"), f.of("vehicle"), f.reaction), (0.2, 0.5, 0.05));
+        let f = spec("[ftti]\ndefault = 0.8\ncurrent = 0.3\nreaction = 0.02\n")
+            .unwrap()
+            .ftti;
+        // `default` covers the groups not named, but not torque's 200 ms.
+        assert_eq!(f.groups, [0.2, 0.3, 0.8, 0.8, 0.8]);
+        assert_eq!(f.reaction, 0.02);
+        assert_eq!(spec("[ftti]\ntorque = 0.1\n").unwrap().ftti.of("torque"), 0.1);
+        for (bad, key) in [
+            ("[ftti]\ntorque = -0.1\n", "ftti.torque"),
+            ("[ftti]\nsteering = 0.1\n", "ftti.steering"),
+            ("[ftti]\nreaction = 0.3\n", "ftti.reaction"),
+            ("[ftti]\ntorque = 0.04\n", "ftti.reaction"),
+        ] {
+            let e = spec(bad).unwrap_err();
+            assert_eq!(e.key, key, "{bad}: {e}");
+            assert!(e.line.is_some(), "{bad}: {e}");
+        }
+        assert_eq!(ftti_group("motor.rr.torque"), "torque");
+        assert_eq!(ftti_group("motor.fl.current_b"), "current");
+        assert_eq!(ftti_group("motor.fl.position"), "position");
+        assert_eq!(ftti_group("sensor.wheel_speed.rl"), "wheel_speed");
+        assert_eq!(ftti_group("sensor.vx_gps"), "vehicle");
+    }
 
     #[test]
     fn a_minimal_file_takes_the_defaults() {

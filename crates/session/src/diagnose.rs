@@ -11,6 +11,7 @@ use crate::diagnose_run::{
     DiagnosisRun, LowLevelLane, TraceSpec, configure, recording_motor_model,
 };
 use crate::diagnosis::DiagnosisFile;
+use wheeldiag_sim::scenario::Cycle;
 use crate::output::OutputDir;
 use crate::replay::{
     MotorLane, Recording, ReplaySummary, SampleSink, parse_map, replay, rows_hint,
@@ -233,6 +234,7 @@ fn as_scenario(rec: &Recording, name: &str, duration: f64, rates: Rates) -> Scen
         rates,
         diagnosis: m.diagnosis.clone(),
         faults: Vec::new(),
+        cycles: Vec::new(),
     }
 }
 
@@ -361,13 +363,59 @@ pub fn diagnose_in_memory(rec: &Recording) -> Result<(DiagnosisFile, ReplaySumma
     for lane in lanes {
         run.rejoin(lane);
     }
-    let events = run.finish()?;
+    let cycles = ignition_cycles(rec, summary.duration)?;
+    let (events, memory) = run.finish_with_memory(&cycles, summary.duration)?;
     let name = rec
         .meta
         .scenario
         .clone()
         .unwrap_or_else(|| "recording".into());
-    Ok((DiagnosisFile::new(&name, summary.duration, events), summary))
+    let file = DiagnosisFile::new(&name, summary.duration, events).with_memory(memory);
+    Ok((file, summary))
+}
+
+/// The ignition channel of a vehicle log (docs/extensions/channels.md): on where > 0.5.
+pub const IGNITION: &str = "ignition";
+
+/// The operation cycles of a recording: the stretches in which its vehicle log's
+/// [`IGNITION`] channel is on, each from the first sample on to the first sample off (or
+/// `duration`); a missing value holds the last state. Empty (the whole recording one cycle)
+/// without that channel, and for a CAN log or logs in memory.
+pub fn ignition_cycles(rec: &Recording, duration: f64) -> Result<Vec<Cycle>> {
+    let Some(crate::replay::VehicleLog::File(path)) = &rec.vehicle else {
+        return Ok(Vec::new());
+    };
+    if !wheeldiag_logs::channel_names(path)?
+        .iter()
+        .any(|c| c == IGNITION)
+    {
+        return Ok(Vec::new());
+    }
+    let mut src = wheeldiag_logs::open_channels(path, "t", &[IGNITION])?;
+    let mut row = [0.0f64; 2];
+    let mut cycles: Vec<Cycle> = Vec::new();
+    let mut on_since: Option<f64> = None;
+    while src.next_row(&mut row)? {
+        let [t, ignition] = row;
+        if !t.is_finite() || ignition.is_nan() {
+            continue;
+        }
+        match (on_since, ignition > 0.5) {
+            (None, true) => on_since = Some(t),
+            (Some(start), false) => {
+                cycles.push(Cycle { start, end: t });
+                on_since = None;
+            }
+            _ => {}
+        }
+    }
+    if let Some(start) = on_since.filter(|s| *s < duration) {
+        cycles.push(Cycle {
+            start,
+            end: duration,
+        });
+    }
+    Ok(cycles)
 }
 
 /// Replays and diagnoses, the plots by `figures` (if `cfg.plots`); the output folder appears
@@ -403,11 +451,14 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
     collector.finish()?;
     let seconds = started.elapsed().as_secs_f64();
     scenario.duration = summary.duration;
-    let events = match &mut collector.diagnosis {
-        Some(d) => d.finish()?,
-        None => Vec::new(),
+    let cycles = ignition_cycles(rec, summary.duration)?;
+    let diagnosis = match &mut collector.diagnosis {
+        Some(d) => {
+            let (events, memory) = d.finish_with_memory(&cycles, summary.duration)?;
+            DiagnosisFile::new(&name, summary.duration, events).with_memory(memory)
+        }
+        None => DiagnosisFile::new(&name, summary.duration, Vec::new()),
     };
-    let diagnosis = DiagnosisFile::new(&name, summary.duration, events);
     std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     if cfg.plots {
         figures(&scenario, &collector, &dir).map_err(ErrorKind::Figures)?;

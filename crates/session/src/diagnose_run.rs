@@ -4,10 +4,12 @@
 //! so they diagnose alike.
 
 use crate::collect::motor_slot;
-use crate::diagnosis::Event;
+use crate::dem::{PassLog, event_memory, log_mask};
+use crate::diagnosis::{Event, EventMemory};
 use crate::table::Table;
 use crate::{ErrorKind, Result, SettingError};
 use std::path::Path;
+use wheeldiag_core::dem::{DemConfig, UNKNOWN_DTC, dtc_fault, dtc_index};
 use wheeldiag_core::integrated::{
     DiagnosedEvent, DiagnosedFault, Diagnoser, DiagnoserConfig, residual_names,
 };
@@ -18,7 +20,7 @@ use wheeldiag_core::motor::MotorModel;
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
 use wheeldiag_sim::drive::MotorParams;
-use wheeldiag_sim::scenario::{Inverter, Override};
+use wheeldiag_sim::scenario::{Cycle, Inverter, Override};
 
 /// High-level residual trace columns (vehicle rate).
 pub const RESIDUAL_TRACE: [&str; 52] = [
@@ -147,7 +149,11 @@ pub fn configure(
     config: &mut DiagnoserConfig,
     overrides: &[Override],
 ) -> Result<(), SettingError> {
+    let mut flat: Vec<Override> = Vec::with_capacity(overrides.len());
     for o in overrides {
+        flatten(&o.key, &o.value, o.line, &mut flat);
+    }
+    for o in &flat {
         let value = match &o.value {
             toml::Value::Float(x) => *x,
             toml::Value::Integer(i) => *i as f64,
@@ -172,6 +178,22 @@ pub fn configure(
     }
     model.validate().map_err(SettingError::Model)?;
     Ok(())
+}
+
+/// A sub-table of `[diagnosis]` (`[diagnosis.dem]`) as dotted keys (`dem.aging_cycles`).
+fn flatten(key: &str, value: &toml::Value, line: usize, out: &mut Vec<Override>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                flatten(&format!("{key}.{k}"), v, line, out);
+            }
+        }
+        v => out.push(Override {
+            line,
+            key: key.to_string(),
+            value: v.clone(),
+        }),
+    }
 }
 
 /// Where the traces of a session go and how long it is expected to be.
@@ -217,6 +239,10 @@ pub struct LowLevelLane {
     motor: MotorId,
     low: LowLevelDiagnoser,
     trace: Option<Table>,
+    /// The slots passing after the last step, their DTCs, and the log of them.
+    passing: u8,
+    dtcs: [usize; SLOTS],
+    passes: PassLog,
 }
 
 impl LowLevelLane {
@@ -230,7 +256,21 @@ impl LowLevelLane {
         if let Some(t) = &mut self.trace {
             t.push(&low_trace_row(out))?;
         }
-        Ok(if out.changes.is_empty() {
+        let (t, changes_empty) = (out.t, out.changes.is_empty());
+        let passing = self.low.passing();
+        if passing != self.passing {
+            let dtcs = self.dtcs;
+            log_mask(
+                &mut self.passes,
+                t,
+                u32::from(self.passing),
+                u32::from(passing),
+                |k| dtcs.get(k).copied().unwrap_or(UNKNOWN_DTC),
+            );
+            self.passing = passing;
+        }
+        let out = self.low.output();
+        Ok(if changes_empty {
             None
         } else {
             Some(Box::new(out.changes))
@@ -259,6 +299,14 @@ pub struct DiagnosisRun {
     flags: [bool; 4],
     /// Every change since the last [`Self::take_changes`], if asked for ([`Self::keep_changes`]).
     changes: Option<Vec<EventChange<DiagnosedFault>>>,
+    /// The event memory's settings and heal windows (high level, low level), s.
+    dem: DemConfig,
+    windows: (f64, f64),
+    /// When each DTC's test was passing ([`crate::dem`]); the passing slots of the last
+    /// vehicle step and of each motor's last step.
+    passes: PassLog,
+    high_passing: u16,
+    low_passing: [u8; 4],
 }
 
 impl DiagnosisRun {
@@ -283,7 +331,7 @@ impl DiagnosisRun {
         } else {
             None
         };
-        Self::build(diag, high_trace, vec!["fl", "fr", "rl", "rr"], trace)
+        Self::build(diag, &config, high_trace, vec!["fl", "fr", "rl", "rr"], trace)
     }
 
     /// A motor-bench diagnosis (low level only) at motor sample period `motor_dt` (s).
@@ -294,11 +342,12 @@ impl DiagnosisRun {
         trace: &TraceSpec<'_>,
     ) -> Result<Self> {
         let diag = Diagnoser::new_bench(motor, config, motor_dt).map_err(ErrorKind::Diagnoser)?;
-        Self::build(diag, None, vec!["bench"], trace)
+        Self::build(diag, &config, None, vec!["bench"], trace)
     }
 
     fn build(
         diag: Diagnoser,
+        config: &DiagnoserConfig,
         high_trace: Option<Table>,
         low_names: Vec<&'static str>,
         trace: &TraceSpec<'_>,
@@ -327,7 +376,21 @@ impl DiagnosisRun {
             low_names,
             flags: [false; 4],
             changes: None,
+            dem: config.dem,
+            windows: (config.high.debounce.heal_time, config.low.debounce.heal_time),
+            passes: PassLog::default(),
+            high_passing: 0,
+            low_passing: [0; 4],
         })
+    }
+
+    /// The DTCs of `motor`'s low-level slots.
+    fn low_dtcs(&self, motor: MotorId) -> [usize; SLOTS] {
+        self.diag
+            .low_level(motor)
+            .events()
+            .ids()
+            .map(|t| dtc_index(DiagnosedFault::Target(t)))
     }
 
     /// From now on, keeps every change of the diagnosis for [`Self::take_changes`] (a caller
@@ -389,9 +452,23 @@ impl DiagnosisRun {
             let changes = out.changes;
             self.record_bench(&changes);
         }
-        let out = self.diag.low_level(motor).output();
-        if let Some(t) = self.low_traces.get_mut(motor_slot(motor)) {
+        let low = self.diag.low_level(motor);
+        let out = low.output();
+        let slot = motor_slot(motor);
+        if let Some(t) = self.low_traces.get_mut(slot) {
             t.push(&low_trace_row(out))?;
+        }
+        let passing = low.passing();
+        let was = self.low_passing.get(slot).copied().unwrap_or(0);
+        if passing != was {
+            let t = out.t;
+            let dtcs = self.low_dtcs(motor);
+            log_mask(&mut self.passes, t, u32::from(was), u32::from(passing), |k| {
+                dtcs.get(k).copied().unwrap_or(UNKNOWN_DTC)
+            });
+            if let Some(p) = self.low_passing.get_mut(slot) {
+                *p = passing;
+            }
         }
         Ok(())
     }
@@ -420,6 +497,9 @@ impl DiagnosisRun {
             motor,
             low: self.diag.low_level(motor).clone(),
             trace,
+            passing: self.low_passing.get(motor_slot(motor)).copied().unwrap_or(0),
+            dtcs: self.low_dtcs(motor),
+            passes: PassLog::default(),
         }
     }
 
@@ -439,6 +519,10 @@ impl DiagnosisRun {
 
     /// Takes back a split-off low level's trace.
     pub fn rejoin(&mut self, lane: LowLevelLane) {
+        self.passes.merge(lane.passes);
+        if let Some(p) = self.low_passing.get_mut(motor_slot(lane.motor)) {
+            *p = lane.passing;
+        }
         if let (Some(trace), Some(slot)) =
             (lane.trace, self.low_traces.get_mut(motor_slot(lane.motor)))
         {
@@ -453,6 +537,20 @@ impl DiagnosisRun {
         if !out.changes.is_empty() {
             let changes = out.changes;
             self.record(changes.iter());
+        }
+        if let Some(h) = self.diag.high_level() {
+            let passing = h.passing();
+            if passing != self.high_passing {
+                let m = h.matrix();
+                let dtc = |c: usize| {
+                    m.targets_of(1 << c)
+                        .next()
+                        .map_or(UNKNOWN_DTC, |t| dtc_index(DiagnosedFault::Target(t)))
+                };
+                let was = u32::from(self.high_passing);
+                log_mask(&mut self.passes, s.t, was, u32::from(passing), dtc);
+                self.high_passing = passing;
+            }
         }
         if self.high_trace.is_none() {
             return Ok(());
@@ -527,6 +625,29 @@ impl DiagnosisRun {
         Ok(self.events())
     }
 
+    /// [`Self::finish`] with the event memory over the operation `cycles` (empty: one cycle
+    /// over `duration`): each event carries its DTC status ([`crate::dem`]).
+    pub fn finish_with_memory(
+        &mut self,
+        cycles: &[Cycle],
+        duration: f64,
+    ) -> Result<(Vec<Event>, EventMemory)> {
+        let mut events = self.finish()?;
+        let raw: Vec<DiagnosedEvent> = self.closed.iter().chain(&self.open).copied().collect();
+        let (low_w, high_w) = (self.windows.1, self.windows.0);
+        let window = |d: usize| match dtc_fault(d) {
+            Some(DiagnosedFault::Target(t)) if t.is_motor_sensor() => low_w,
+            _ => high_w,
+        };
+        let bench = self.diag.is_bench();
+        let (memory, per_event) =
+            event_memory(self.dem, &raw, &self.passes, window, cycles, duration, bench);
+        for (e, d) in events.iter_mut().zip(per_event) {
+            e.dem = Some(d);
+        }
+        Ok((events, memory))
+    }
+
     /// Every event so far (ended ones first, then those in progress, with `cleared_at =
     /// null`), as `diagnosis.json` holds them.
     pub fn events(&self) -> Vec<Event> {
@@ -566,6 +687,7 @@ impl DiagnosisRun {
             cleared_at: e.cleared_at,
             residuals,
             candidates,
+            dem: None,
         }
     }
 }

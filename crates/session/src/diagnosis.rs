@@ -1,4 +1,5 @@
-//! `diagnosis.json`, exactly as `spec/diagnosis-output.md` says.
+//! `diagnosis.json`, exactly as `spec/diagnosis-output.md` says, with the event memory of
+//! docs/extensions/diagnosis-output.md ([`EventMemory`], [`EventDem`]) added.
 
 use serde::{Deserialize, Serialize};
 
@@ -16,7 +17,86 @@ pub struct DiagnosisFile {
     pub duration: f64,
     /// Events sorted by `detected_at`.
     pub events: Vec<Event>,
+    /// The event memory (an extension): operation cycles, DEM settings, DTC status.
+    #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
+    pub memory: Option<EventMemory>,
 }
+
+/// The event memory of a run (docs/extensions/diagnosis-output.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EventMemory {
+    /// The operation cycles (ignition on to off), s.
+    pub operation_cycles: Vec<OperationCycle>,
+    /// The `[diagnosis.dem]` settings in force.
+    pub dem: DemSettings,
+    /// Every monitored DTC at the end of the run, in DTC order.
+    pub dtcs: Vec<DtcStatus>,
+}
+
+/// One operation cycle, s.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OperationCycle {
+    /// Ignition on.
+    pub start: f64,
+    /// Ignition off.
+    pub end: f64,
+}
+
+/// One DTC's status at the end of the run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DtcStatus {
+    /// The fault target (or `unknown`).
+    pub fault: String,
+    /// The ISO 14229-1 status byte.
+    pub status: u8,
+    /// The names of its bits set, bit 0 first.
+    pub status_bits: Vec<String>,
+    /// Failed cycles in a row (the confirmation counter).
+    pub failed_cycles: u8,
+    /// Passed cycles in a row since the last failure (the healing counter).
+    pub healing_cycles: u8,
+    /// Cycles without failure while confirmed (the aging counter).
+    pub aging_cycles: u8,
+    /// The status byte at the end of each operation cycle.
+    pub history: Vec<u8>,
+}
+
+/// An event's DTC status (an extension).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EventDem {
+    /// The operation cycle (index into `operation_cycles`) of `detected_at`; `null` with the
+    /// ignition off.
+    pub cycle: Option<usize>,
+    /// The status byte of the event's DTC at the end of the run.
+    pub status: u8,
+    /// The status byte at the end of the event's cycle.
+    pub status_at_cycle_end: Option<u8>,
+}
+/// The `[diagnosis.dem]` settings as `diagnosis.json` states them.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DemSettings {
+    /// Failed cycles in a row that confirm.
+    pub confirmation_cycles: u8,
+    /// Passed cycles in a row that switch the warning indicator off.
+    pub healing_cycles: u8,
+    /// Cycles without failure that clear confirmedDTC.
+    pub aging_cycles: u8,
+    /// Only cycles that completed the test age.
+    pub aging_requires_tested_cycle: bool,
+}
+
+impl DemSettings {
+    /// Of the core's settings.
+    pub fn of(c: &wheeldiag_core::dem::DemConfig) -> Self {
+        DemSettings {
+            confirmation_cycles: c.confirmation_cycles,
+            healing_cycles: c.healing_cycles,
+            aging_cycles: c.aging_cycles,
+            aging_requires_tested_cycle: c.aging_requires_tested_cycle,
+        }
+    }
+}
+
 
 /// One diagnosed fault.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,6 +114,10 @@ pub struct Event {
     /// For `unknown`: the targets that fit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub candidates: Option<Vec<String>>,
+    /// The DTC status of the event (an extension; absent where no event memory ran, as in
+    /// a campaign's `runs.jsonl`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dem: Option<EventDem>,
 }
 
 impl DiagnosisFile {
@@ -45,7 +129,14 @@ impl DiagnosisFile {
             scenario: scenario.to_string(),
             duration,
             events,
+            memory: None,
         }
+    }
+
+    /// The file with the run's event memory.
+    pub fn with_memory(mut self, memory: EventMemory) -> Self {
+        self.memory = Some(memory);
+        self
     }
 
     /// Pretty JSON text.
@@ -70,6 +161,7 @@ mod tests {
                 cleared_at: Some(7.081),
                 residuals: vec!["r4".into(), "r12".into()],
                 candidates: None,
+                dem: None,
             }],
         );
         let v: serde_json::Value = serde_json::from_str(&f.to_json().unwrap()).unwrap();
@@ -92,6 +184,7 @@ mod tests {
             cleared_at: None,
             residuals: vec![],
             candidates: None,
+            dem: None,
         };
         let f = DiagnosisFile::new("x", 1.0, vec![e(0.5), e(0.2)]);
         assert_eq!(f.events[0].detected_at, 0.2);

@@ -21,10 +21,13 @@
 //!   Python package's streaming `Diagnoser`), with a recording's conventions applied;
 //! - [`record`]: the logs of spec/channels.md (`--record`);
 //! - [`diagnosis`]: `diagnosis.json` (spec/diagnosis-output.md); [`score`]: its scoring rules;
+//! - [`dem`]: the event memory (DTC status per operation cycle, `wheeldiag_core::dem`) that
+//!   `diagnosis.json` carries (docs/extensions/diagnosis-output.md);
 //! - [`output`], [`table`]: atomic output folders, trace tables;
 //! - [`Error`] ([`ErrorKind`]): what can go wrong, naming the file, key or line.
 
 pub mod collect;
+pub mod dem;
 pub mod diagnose;
 pub mod diagnose_run;
 pub mod diagnosis;

@@ -197,6 +197,7 @@ mod tests {
             cleared_at: None,
             residuals: vec![],
             candidates: None,
+            dem: None,
         }
     }
 

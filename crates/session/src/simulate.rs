@@ -239,14 +239,22 @@ pub fn run_keeping(cfg: &SimulateConfig, keep: Option<bool>) -> Result<MemoryRun
     }
     let run = run(&cfg.scenario, &cfg.setup, &mut collector)?;
     collector.finish()?;
-    let events = match &mut collector.diagnosis {
-        Some(d) => d.finish()?,
-        None => Vec::new(),
-    };
     Ok(MemoryRun {
-        diagnosis: DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, events),
+        diagnosis: finish_diagnosis(&mut collector, &cfg.scenario)?,
         collector,
         run,
+    })
+}
+
+/// The `diagnosis.json` of a finished run, with its event memory over the scenario's
+/// `[[cycle]]`s (vehicle and bench runs alike).
+fn finish_diagnosis(collector: &mut Collector, scenario: &Scenario) -> Result<DiagnosisFile> {
+    Ok(match &mut collector.diagnosis {
+        Some(d) => {
+            let (events, memory) = d.finish_with_memory(&scenario.cycles, scenario.duration)?;
+            DiagnosisFile::new(&scenario.name, scenario.duration, events).with_memory(memory)
+        }
+        None => DiagnosisFile::new(&scenario.name, scenario.duration, Vec::new()),
     })
 }
 
@@ -264,11 +272,7 @@ pub fn execute(cfg: &SimulateConfig, figures: DrawFigures<'_>) -> Result<Simulat
     if cfg.record.is_some() {
         write_meta(&dir.join("record"), &cfg.scenario, &cfg.setup.motor)?;
     }
-    let events = match &mut collector.diagnosis {
-        Some(d) => d.finish()?,
-        None => Vec::new(),
-    };
-    let diagnosis = DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, events);
+    let diagnosis = finish_diagnosis(&mut collector, &cfg.scenario)?;
     std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     if cfg.path.is_file() {
         std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;

@@ -4,5 +4,6 @@
 //! section 3-4 (r13-r14, Table 3, Table 6).
 
 mod common;
+mod dem;
 mod high;
 mod low;

@@ -207,6 +207,18 @@ pub struct Scenario {
     pub diagnosis: Vec<Override>,
     /// `[[fault]]` entries in file order.
     pub faults: Vec<FaultSpec>,
+    /// `[[cycle]]`: the operation cycles (ignition on) of the event memory, in time order;
+    /// empty = the whole run is one cycle (an extension: docs/extensions/scenario.md).
+    pub cycles: Vec<Cycle>,
+}
+
+/// One operation cycle (ignition on to off), s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cycle {
+    /// Ignition on.
+    pub start: f64,
+    /// Ignition off (the next cycle's start or the run's end when not given).
+    pub end: f64,
 }
 
 #[cfg(test)]

@@ -40,6 +40,15 @@ pub(crate) struct RawScenario {
     pub diagnosis: Option<Spanned<RawOverrides>>,
     #[serde(default)]
     pub fault: Vec<Spanned<RawFault>>,
+    #[serde(default)]
+    pub cycle: Vec<Spanned<RawCycle>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCycle {
+    pub start: Spanned<f64>,
+    pub end: Option<Spanned<f64>>,
 }
 
 #[derive(Debug, Deserialize)]

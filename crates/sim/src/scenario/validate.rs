@@ -2,7 +2,7 @@
 //! the value and the line.
 
 use super::error::{Lines, ScenarioError};
-use super::raw::{RawBench, RawFault, RawOverrides, RawScenario};
+use super::raw::{RawBench, RawCycle, RawFault, RawOverrides, RawScenario};
 use super::signal::{RawSignal, Signal};
 use super::*;
 use crate::preset::{Preset, PresetKind};
@@ -164,6 +164,7 @@ impl<'a> Validator<'a> {
             .map(|(i, f)| self.fault(i, f, kind, duration))
             .collect::<Result<Vec<_>, _>>()?;
 
+        let cycles = self.cycles(raw.cycle, duration)?;
         Ok(Scenario {
             name,
             description: raw.description.unwrap_or_default(),
@@ -181,7 +182,62 @@ impl<'a> Validator<'a> {
             rates,
             diagnosis,
             faults,
+            cycles,
         })
+    }
+
+    /// `[[cycle]]`: each `start` in `[0, duration)` after the previous cycle's end, each `end`
+    /// after its start and at most the next start (default: the next start or `duration`).
+    fn cycles(
+        &self,
+        raw: Vec<Spanned<RawCycle>>,
+        duration: f64,
+    ) -> Result<Vec<Cycle>, ScenarioError> {
+        let mut out: Vec<Cycle> = Vec::with_capacity(raw.len());
+        let starts: Vec<f64> = raw.iter().map(|c| *c.get_ref().start.get_ref()).collect();
+        for (i, c) in raw.into_iter().enumerate() {
+            let c = c.into_inner();
+            let key = |k: &str| format!("cycle[{}].{k}", i + 1);
+            let start = *c.start.get_ref();
+            let earliest = out.last().map_or(0.0, |p| p.end);
+            if !(start.is_finite() && start >= earliest && start < duration) {
+                return Err(self.err(
+                    &c.start,
+                    &key("start"),
+                    format!(
+                        "must lie in [{earliest}, {duration}) s: after the previous cycle's end \
+                         and before the end of the run"
+                    ),
+                ));
+            }
+            let next = starts.get(i + 1).copied().unwrap_or(duration).min(duration);
+            let end = match &c.end {
+                None if next <= start => {
+                    return Err(self.err(
+                        &c.start,
+                        &key("start"),
+                        format!("the next cycle starts at {next} s: cycles must be in time order"),
+                    ));
+                }
+                None => next,
+                Some(e) => {
+                    let v = *e.get_ref();
+                    if !(v.is_finite() && v > start && v <= next) {
+                        return Err(self.err(
+                            e,
+                            &key("end"),
+                            format!(
+                                "must lie in ({start}, {next}] s: after its start, at most the \
+                                 next cycle's start or the end of the run"
+                            ),
+                        ));
+                    }
+                    v
+                }
+            };
+            out.push(Cycle { start, end });
+        }
+        Ok(out)
     }
 
     pub(crate) fn overrides(&self, table: RawOverrides) -> Vec<Override> {
