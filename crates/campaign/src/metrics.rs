@@ -229,14 +229,16 @@ pub fn fdti(records: &[RunRecord], variant: &str, ftti: &Ftti) -> Fdti {
         .filter(|(_, (n, _))| *n > 0)
         .map(|(&(group, targets), (faults, delays))| {
             let f = ftti.of(group);
-            let budget = f - ftti.reaction;
+            // In ms first, so that 200 ms - 50 ms is 150 ms exactly.
+            let budget_ms = f * 1e3 - ftti.reaction * 1e3;
+            let budget = budget_ms / 1e3;
             let within = |limit: f64| delays.iter().filter(|d| **d <= limit + FDTI_TOLERANCE).count();
             let within_budget = within(budget);
             FdtiGroup {
                 group,
                 targets,
                 ftti_ms: f * 1e3,
-                budget_ms: budget * 1e3,
+                budget_ms,
                 faults,
                 detected: delays.len(),
                 fdti_ms: Delays::of(&delays),
