@@ -232,7 +232,12 @@ pub fn fdti(records: &[RunRecord], variant: &str, ftti: &Ftti) -> Fdti {
             // In ms first, so that 200 ms - 50 ms is 150 ms exactly.
             let budget_ms = f * 1e3 - ftti.reaction * 1e3;
             let budget = budget_ms / 1e3;
-            let within = |limit: f64| delays.iter().filter(|d| **d <= limit + FDTI_TOLERANCE).count();
+            let within = |limit: f64| {
+                delays
+                    .iter()
+                    .filter(|d| **d <= limit + FDTI_TOLERANCE)
+                    .count()
+            };
             let within_budget = within(budget);
             FdtiGroup {
                 group,
@@ -723,7 +728,10 @@ mod tests {
         let d = &t.fdti_ms;
         assert_eq!(d.count, 4);
         assert!((d.p50.unwrap() - 100.0).abs() < 1e-6, "{d:?}");
-        assert!((d.p90.unwrap() - 300.0).abs() < 1e-6 && d.max == d.p90, "{d:?}");
+        assert!(
+            (d.p90.unwrap() - 300.0).abs() < 1e-6 && d.max == d.p90,
+            "{d:?}"
+        );
         // sensor.ax after 200 ms: late for the default 500 ms? No: within 450 ms.
         let v = &m.fdti.groups[1];
         assert_eq!((v.ftti_ms, v.faults, v.within_budget), (500.0, 1, 1));

@@ -905,14 +905,20 @@ mod tests {
     fn ftti_defaults_and_overrides() {
         let f = spec("").unwrap().ftti;
         assert_eq!(f, Ftti::default());
-        assert_eq!((f.of("torque"), f.of("vehicle"), f.reaction), (0.2, 0.5, 0.05));
+        assert_eq!(
+            (f.of("torque"), f.of("vehicle"), f.reaction),
+            (0.2, 0.5, 0.05)
+        );
         let f = spec("[ftti]\ndefault = 0.8\ncurrent = 0.3\nreaction = 0.02\n")
             .unwrap()
             .ftti;
         // `default` covers the groups not named, but not torque's 200 ms.
         assert_eq!(f.groups, [0.2, 0.3, 0.8, 0.8, 0.8]);
         assert_eq!(f.reaction, 0.02);
-        assert_eq!(spec("[ftti]\ntorque = 0.1\n").unwrap().ftti.of("torque"), 0.1);
+        assert_eq!(
+            spec("[ftti]\ntorque = 0.1\n").unwrap().ftti.of("torque"),
+            0.1
+        );
         for (bad, key) in [
             ("[ftti]\ntorque = -0.1\n", "ftti.torque"),
             ("[ftti]\nsteering = 0.1\n", "ftti.steering"),

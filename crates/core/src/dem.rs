@@ -56,7 +56,8 @@ pub mod status {
     pub const WARNING_INDICATOR_REQUESTED: u8 = 1 << 7;
 
     /// The status of a DTC after a clear (and before any cycle): `0x50`.
-    pub const CLEARED: u8 = TEST_NOT_COMPLETED_SINCE_LAST_CLEAR | TEST_NOT_COMPLETED_THIS_OPERATION_CYCLE;
+    pub const CLEARED: u8 =
+        TEST_NOT_COMPLETED_SINCE_LAST_CLEAR | TEST_NOT_COMPLETED_THIS_OPERATION_CYCLE;
 
     /// The names of the bits, bit 0 first (the names of ISO 14229-1).
     pub const NAMES: [&str; 8] = [
@@ -118,7 +119,10 @@ impl DemConfig {
             if v.is_finite() && v >= 1.0 && v <= 255.0 && libm::trunc(v) == v {
                 Ok(v as u8)
             } else {
-                Err(ConfigError::invalid(name, "a whole number of cycles, 1..255"))
+                Err(ConfigError::invalid(
+                    name,
+                    "a whole number of cycles, 1..255",
+                ))
             }
         };
         match name.strip_prefix("dem.") {
@@ -176,7 +180,8 @@ impl DtcRecord {
     }
 
     fn report(&mut self, r: TestResult, config: &DemConfig) {
-        self.status &= !(TEST_NOT_COMPLETED_THIS_OPERATION_CYCLE | TEST_NOT_COMPLETED_SINCE_LAST_CLEAR);
+        self.status &=
+            !(TEST_NOT_COMPLETED_THIS_OPERATION_CYCLE | TEST_NOT_COMPLETED_SINCE_LAST_CLEAR);
         match r {
             TestResult::Passed => self.status &= !TEST_FAILED,
             TestResult::Failed => {

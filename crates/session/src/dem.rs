@@ -105,7 +105,11 @@ pub fn event_memory(
         start: 0.0,
         end: duration,
     }];
-    let cycles = if cycles.is_empty() { &whole[..] } else { cycles };
+    let cycles = if cycles.is_empty() {
+        &whole[..]
+    } else {
+        cycles
+    };
     let dtcs = monitored(bench);
     let mut dem = Dem::<DTC_COUNT>::new(config);
     let mut history: Vec<Vec<u8>> = vec![Vec::with_capacity(cycles.len()); DTC_COUNT];
@@ -210,4 +214,3 @@ fn fault_name(f: DiagnosedFault) -> String {
         DiagnosedFault::Unknown => "unknown".into(),
     }
 }
-

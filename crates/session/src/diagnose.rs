@@ -11,7 +11,6 @@ use crate::diagnose_run::{
     DiagnosisRun, LowLevelLane, TraceSpec, configure, recording_motor_model,
 };
 use crate::diagnosis::DiagnosisFile;
-use wheeldiag_sim::scenario::Cycle;
 use crate::output::OutputDir;
 use crate::replay::{
     MotorLane, Recording, ReplaySummary, SampleSink, parse_map, replay, rows_hint,
@@ -30,6 +29,7 @@ use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
 use wheeldiag_sim::drive::{DriveOutput, MotorParams};
 use wheeldiag_sim::preset::PresetKind;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
+use wheeldiag_sim::scenario::Cycle;
 use wheeldiag_sim::scenario::Meta;
 use wheeldiag_sim::scenario::{DriverSpec, Longitudinal, Rates, Scenario, ScenarioKind, Signal};
 use wheeldiag_sim::setup::resolve;

@@ -331,7 +331,13 @@ impl DiagnosisRun {
         } else {
             None
         };
-        Self::build(diag, &config, high_trace, vec!["fl", "fr", "rl", "rr"], trace)
+        Self::build(
+            diag,
+            &config,
+            high_trace,
+            vec!["fl", "fr", "rl", "rr"],
+            trace,
+        )
     }
 
     /// A motor-bench diagnosis (low level only) at motor sample period `motor_dt` (s).
@@ -377,7 +383,10 @@ impl DiagnosisRun {
             flags: [false; 4],
             changes: None,
             dem: config.dem,
-            windows: (config.high.debounce.heal_time, config.low.debounce.heal_time),
+            windows: (
+                config.high.debounce.heal_time,
+                config.low.debounce.heal_time,
+            ),
             passes: PassLog::default(),
             high_passing: 0,
             low_passing: [0; 4],
@@ -463,9 +472,13 @@ impl DiagnosisRun {
         if passing != was {
             let t = out.t;
             let dtcs = self.low_dtcs(motor);
-            log_mask(&mut self.passes, t, u32::from(was), u32::from(passing), |k| {
-                dtcs.get(k).copied().unwrap_or(UNKNOWN_DTC)
-            });
+            log_mask(
+                &mut self.passes,
+                t,
+                u32::from(was),
+                u32::from(passing),
+                |k| dtcs.get(k).copied().unwrap_or(UNKNOWN_DTC),
+            );
             if let Some(p) = self.low_passing.get_mut(slot) {
                 *p = passing;
             }
@@ -497,7 +510,11 @@ impl DiagnosisRun {
             motor,
             low: self.diag.low_level(motor).clone(),
             trace,
-            passing: self.low_passing.get(motor_slot(motor)).copied().unwrap_or(0),
+            passing: self
+                .low_passing
+                .get(motor_slot(motor))
+                .copied()
+                .unwrap_or(0),
             dtcs: self.low_dtcs(motor),
             passes: PassLog::default(),
         }
@@ -640,8 +657,15 @@ impl DiagnosisRun {
             _ => high_w,
         };
         let bench = self.diag.is_bench();
-        let (memory, per_event) =
-            event_memory(self.dem, &raw, &self.passes, window, cycles, duration, bench);
+        let (memory, per_event) = event_memory(
+            self.dem,
+            &raw,
+            &self.passes,
+            window,
+            cycles,
+            duration,
+            bench,
+        );
         for (e, d) in events.iter_mut().zip(per_event) {
             e.dem = Some(d);
         }

@@ -97,7 +97,6 @@ impl DemSettings {
     }
 }
 
-
 /// One diagnosed fault.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Event {

@@ -613,6 +613,9 @@ mass = 0.05
 targets = ["sensor.*", "motor.*.current_a"]
 onset = [0.1, 0.25]
 duration = [0.1, 0.2]
+[ftti]
+default = 0.3
+reaction = 0.02
 "#;
 
 #[test]
@@ -669,8 +672,19 @@ fn campaign_shards_merge_to_the_unsharded_metrics_whatever_the_jobs() {
     ] {
         assert!(m.get(k).is_some(), "metrics.json lacks {k}");
     }
+    // The FDTI against the campaign's own [ftti], merged like the rest.
+    let fdti = &m["fdti"];
+    assert_eq!(fdti["reaction_ms"].as_f64(), Some(20.0));
+    let groups = fdti["groups"].as_array().unwrap();
+    let faults: u64 = groups.iter().map(|g| g["faults"].as_u64().unwrap()).sum();
+    assert_eq!(faults, 3);
+    for g in groups {
+        assert_eq!(g["ftti_ms"].as_f64(), Some(300.0), "{g}");
+        assert_eq!(g["budget_ms"].as_f64(), Some(280.0), "{g}");
+    }
     let html = std::fs::read_to_string(whole.join("index.html")).unwrap();
     assert!(html.contains("Confusion matrix") && html.contains("Worst runs"));
+    assert!(html.contains("Fault-detection time against the FTTI"));
     // Every worst run is a scenario `simulate` accepts as it stands.
     for w in m["worst"].as_array().unwrap() {
         let name = w["name"].as_str().unwrap();

@@ -87,7 +87,10 @@ fn confirmation_threshold_1_confirms_at_once_and_a_passed_cycle_resets_the_count
 #[test]
 fn a_fault_heals_failed_cleared_pending_cleared_after_a_passed_cycle_confirmed_stays() {
     let mut dem = Dem::<2>::new(config(1, 2, 40));
-    assert_eq!(cycle(&mut dem, &[Failed]), TF | TFTOC | PDTC | CDTC | TFSLC | WIR);
+    assert_eq!(
+        cycle(&mut dem, &[Failed]),
+        TF | TFTOC | PDTC | CDTC | TFSLC | WIR
+    );
     // The fault heals within the next cycle: testFailed cleared at once, pending and the
     // indicator still on inside the cycle.
     dem.start_cycle();
@@ -99,7 +102,10 @@ fn a_fault_heals_failed_cleared_pending_cleared_after_a_passed_cycle_confirmed_s
     assert_eq!(dem.record(0).map(|r| (r.healing, r.aging)), Some((1, 1)));
     assert_eq!(cycle(&mut dem, &[Passed]), CDTC | TFSLC);
     // Healing counts passed cycles in a row: a failure starts it again.
-    assert_eq!(cycle(&mut dem, &[Failed, Passed]), TFTOC | PDTC | CDTC | TFSLC | WIR);
+    assert_eq!(
+        cycle(&mut dem, &[Failed, Passed]),
+        TFTOC | PDTC | CDTC | TFSLC | WIR
+    );
     assert_eq!(dem.record(0).map(|r| (r.healing, r.aging)), Some((0, 0)));
 }
 
@@ -151,7 +157,10 @@ fn clear_restores_0x50_and_starting_a_cycle_ends_the_running_one() {
 #[test]
 fn settings_by_name_are_checked() {
     let mut c = DemConfig::default();
-    assert_eq!((c.confirmation_cycles, c.healing_cycles, c.aging_cycles), (1, 3, 40));
+    assert_eq!(
+        (c.confirmation_cycles, c.healing_cycles, c.aging_cycles),
+        (1, 3, 40)
+    );
     c.set("dem.aging_cycles", 5.0).unwrap();
     c.set("dem.confirmation_cycles", 2.0).unwrap();
     c.set("dem.aging_requires_tested_cycle", 0.0).unwrap();
@@ -180,13 +189,19 @@ fn dtc_indices_cover_every_target_once() {
     assert_eq!(dtc_fault(DTC_COUNT), None);
     assert_eq!(dtc_index(HighLevelFault::Unknown), UNKNOWN_DTC);
     assert_eq!(
-        dtc_index(HighLevelFault::Target(FaultTarget::Position(MotorId::Bench))),
+        dtc_index(HighLevelFault::Target(FaultTarget::Position(
+            MotorId::Bench
+        ))),
         29
     );
     let names: [&str; 3] = [NAMES[0], NAMES[3], NAMES[6]];
     assert_eq!(
         names,
-        ["testFailed", "confirmedDTC", "testNotCompletedThisOperationCycle"]
+        [
+            "testFailed",
+            "confirmedDTC",
+            "testNotCompletedThisOperationCycle"
+        ]
     );
     assert!(status::names(0x0C).eq(["pendingDTC", "confirmedDTC"]));
 }

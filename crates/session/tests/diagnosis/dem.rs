@@ -68,7 +68,10 @@ fn a_fault_over_four_cycles_is_pending_confirmed_healed_and_aged_out_in_diagnosi
         .unwrap_or_else(|| panic!("not detected: {text}"));
     let detected = torque["detected_at"].as_f64().unwrap();
     let cleared = torque["cleared_at"].as_f64().unwrap();
-    assert!((2.0..3.5).contains(&detected) && (5.0..7.0).contains(&cleared), "{text}");
+    assert!(
+        (2.0..3.5).contains(&detected) && (5.0..7.0).contains(&cleared),
+        "{text}"
+    );
     assert_eq!(torque["dem"]["cycle"], 0);
 
     let dtc = d["dtcs"]
@@ -90,7 +93,10 @@ fn a_fault_over_four_cycles_is_pending_confirmed_healed_and_aged_out_in_diagnosi
     // Cycle 3: the second cycle without failure: aged out; failed since clear stays (0x20).
     assert_eq!(history, [0x27, 0xAE, 0x28, 0x20], "{dtc:#}");
     assert_eq!(dtc["status"], 0x20);
-    assert_eq!(dtc["status_bits"], serde_json::json!(["testFailedSinceLastClear"]));
+    assert_eq!(
+        dtc["status_bits"],
+        serde_json::json!(["testFailedSinceLastClear"])
+    );
     assert_eq!(torque["dem"]["status"], 0x20);
     assert_eq!(torque["dem"]["status_at_cycle_end"], 0x27);
 
@@ -98,6 +104,9 @@ fn a_fault_over_four_cycles_is_pending_confirmed_healed_and_aged_out_in_diagnosi
     // monitored DTC is listed.
     let dtcs = d["dtcs"].as_array().unwrap();
     assert_eq!(dtcs.len(), 27);
-    let fl = dtcs.iter().find(|x| x["fault"] == "motor.fl.torque").unwrap();
+    let fl = dtcs
+        .iter()
+        .find(|x| x["fault"] == "motor.fl.torque")
+        .unwrap();
     assert_eq!(fl["history"], serde_json::json!([0, 0, 0, 0]), "{fl:#}");
 }

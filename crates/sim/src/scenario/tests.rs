@@ -220,17 +220,32 @@ fn operation_cycles_default_their_ends_and_bad_ones_name_the_key() {
     assert_eq!(
         s.cycles,
         vec![
-            Cycle { start: 0.0, end: 2.5 },
-            Cycle { start: 3.0, end: 6.0 },
-            Cycle { start: 6.0, end: 10.0 },
+            Cycle {
+                start: 0.0,
+                end: 2.5
+            },
+            Cycle {
+                start: 3.0,
+                end: 6.0
+            },
+            Cycle {
+                start: 6.0,
+                end: 10.0
+            },
         ]
     );
     for (extra, key) in [
         ("[[cycle]]\nstart = 11.0\n", "cycle[1].start"),
         ("[[cycle]]\nstart = 1.0\nend = 1.0\n", "cycle[1].end"),
         ("[[cycle]]\nstart = 1.0\nend = 12.0\n", "cycle[1].end"),
-        ("[[cycle]]\nstart = 5.0\n[[cycle]]\nstart = 2.0\n", "cycle[1].start"),
-        ("[[cycle]]\nstart = 0.0\nend = 4.0\n[[cycle]]\nstart = 3.0\n", "cycle[1].end"),
+        (
+            "[[cycle]]\nstart = 5.0\n[[cycle]]\nstart = 2.0\n",
+            "cycle[1].start",
+        ),
+        (
+            "[[cycle]]\nstart = 0.0\nend = 4.0\n[[cycle]]\nstart = 3.0\n",
+            "cycle[1].end",
+        ),
         ("[[cycle]]\nstart = 0.0\nstop = 4.0\n", "stop"),
     ] {
         let e = err(&format!("{FIG5}\n{extra}")).to_string();
