@@ -116,7 +116,7 @@ impl DemConfig {
     /// the key.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
         let count = |v: f64| {
-            if v.is_finite() && v >= 1.0 && v <= 255.0 && libm::trunc(v) == v {
+            if (1.0..=255.0).contains(&v) && libm::trunc(v) == v {
                 Ok(v as u8)
             } else {
                 Err(ConfigError::invalid(

@@ -329,6 +329,7 @@ impl Instance {
                 let config = DiagnoserConfig {
                     high: s.config,
                     low: Default::default(),
+                    dem: Default::default(),
                 };
                 let diag = Diagnoser::new_vehicle(s.model, motor, config, s.dt, 1e-4)?;
                 Ok((

@@ -112,7 +112,7 @@ pub fn event_memory(
     };
     let dtcs = monitored(bench);
     let mut dem = Dem::<DTC_COUNT>::new(config);
-    let mut history: Vec<Vec<u8>> = vec![Vec::with_capacity(cycles.len()); DTC_COUNT];
+    let mut history: Vec<Vec<u8>> = vec![Vec::new(); DTC_COUNT];
     let failed: Vec<(usize, f64, f64)> = events
         .iter()
         .map(|e| {
