@@ -411,6 +411,7 @@ mod tests {
             cleared_at: cleared,
             residuals: vec![],
             candidates: None,
+            dem: None,
         }
     }
 

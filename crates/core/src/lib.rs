@@ -19,7 +19,9 @@
 //! - [`sequential`]: the CUSUM on `|r| / th` beside the thresholds;
 //! - [`isolation`]: Table 2's matrix, matching and the debounced events;
 //! - [`highlevel`], [`lowlevel`]: the two diagnosers (sections 2 and 3);
-//! - [`integrated`]: Table 6, the decision of both levels together.
+//! - [`integrated`]: Table 6, the decision of both levels together;
+//! - [`dem`]: the event memory: AUTOSAR DEM / ISO 14229-1 DTC status bytes per operation
+//!   cycle (pending, confirmed, healing, aging) from the debounced test results.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -30,6 +32,7 @@ pub mod sample;
 
 pub use id::{FaultKind, FaultTarget, MotorId, ParseIdError, Wheel};
 pub use sample::{MotorSample, VehicleSample};
+pub mod dem;
 pub mod highlevel;
 pub mod integrated;
 pub mod isolation;
