@@ -56,6 +56,9 @@ pub enum Error {
     /// The worker threads cannot be started.
     #[error("thread pool: {0}")]
     ThreadPool(rayon::ThreadPoolBuildError),
+    /// A soak's options or page (`wheeldiag soak`).
+    #[error("soak: {0}")]
+    Soak(String),
     /// A figure of the page cannot be drawn.
     #[error("figure")]
     Figure(#[source] PlotError),

@@ -22,13 +22,13 @@ pub mod merge;
 pub mod metrics;
 pub mod sample;
 pub mod shard_env;
+pub mod soak;
 pub mod spec;
 
 pub use error::{Chain, Error, Result};
 use exec::{Campaign, ExecOptions, Progress, RunRecord, Shard};
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use wheeldiag_session::output::OutputDir;
+use wheeldiag_session::output::{OutputDir, create_dir_in, write_in};
 
 /// What a finished campaign (or merge) did.
 #[derive(Debug)]
@@ -94,24 +94,22 @@ pub fn write(
 ) -> Result<(PathBuf, metrics::Metrics)> {
     let dir = OutputDir::create(out)?;
     let p = dir.path();
-    std::fs::write(p.join("campaign.toml"), &c.text)?;
+    write_in(&p.join("campaign.toml"), &c.text)?;
     if let Some(s) = shard {
-        std::fs::write(p.join("shard.txt"), format!("{}/{}\n", s.k, s.n))?;
+        write_in(&p.join("shard.txt"), format!("{}/{}\n", s.k, s.n))?;
     }
-    let mut f = std::io::BufWriter::new(std::fs::File::create(p.join("runs.jsonl"))?);
-    f.write_all(records_jsonl(records)?.as_bytes())?;
-    f.flush()?;
+    write_in(&p.join("runs.jsonl"), records_jsonl(records)?)?;
     let m = metrics::metrics(&c.spec.name, c.spec.seed, records);
-    std::fs::write(
-        p.join("metrics.json"),
+    write_in(
+        &p.join("metrics.json"),
         serde_json::to_string_pretty(&m)? + "\n",
     )?;
     let worst = p.join("worst");
-    std::fs::create_dir_all(&worst)?;
+    create_dir_in(&worst)?;
     for w in &m.worst {
-        std::fs::write(worst.join(format!("{}.toml", w.name)), c.scenario(w.index))?;
+        write_in(&worst.join(format!("{}.toml", w.name)), c.scenario(w.index))?;
     }
     let page = html::render(c, records, &m, shard).map_err(|e| Error::Page(Box::new(e)))?;
-    std::fs::write(p.join("index.html"), page)?;
+    write_in(&p.join("index.html"), page)?;
     Ok((dir.commit()?, m))
 }

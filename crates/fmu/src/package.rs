@@ -283,36 +283,26 @@ pub fn make(
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "fmu".into());
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let io = |action: &'static str, p: &Path| {
-        let p = p.to_path_buf();
-        move |source| Error::File {
-            action,
-            path: p,
-            source,
-        }
-    };
-    let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io("write", &tmp)(e));
+    use wheeldiag_session::ErrorKind;
+    match wheeldiag_session::output::write_file(path, bytes) {
+        Ok(_) => Ok(()),
+        Err(e) => Err(match e.into_kind() {
+            ErrorKind::File {
+                action,
+                path,
+                source,
+            } => Error::File {
+                action,
+                path,
+                source,
+            },
+            other => Error::File {
+                action: "write",
+                path: path.to_path_buf(),
+                source: std::io::Error::other(other.to_string()),
+            },
+        }),
     }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io("replace", path)(e)
-    })
 }
 
 #[cfg(test)]

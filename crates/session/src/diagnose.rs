@@ -408,7 +408,7 @@ pub fn execute(cfg: &DiagnoseConfig, figures: DrawFigures<'_>) -> Result<Diagnos
         None => Vec::new(),
     };
     let diagnosis = DiagnosisFile::new(&name, summary.duration, events);
-    std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
+    crate::output::write_in(&dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     if cfg.plots {
         figures(&scenario, &collector, &dir).map_err(ErrorKind::Figures)?;
     }

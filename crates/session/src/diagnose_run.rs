@@ -330,6 +330,11 @@ impl DiagnosisRun {
         })
     }
 
+    /// The integrated diagnoser itself (read-only: its learnt quantities, its events).
+    pub fn diagnoser(&self) -> &Diagnoser {
+        &self.diag
+    }
+
     /// From now on, keeps every change of the diagnosis for [`Self::take_changes`] (a caller
     /// that streams samples and wants each step's changes).
     pub fn keep_changes(&mut self) {

@@ -163,7 +163,7 @@ pub fn write_meta(
     s: &Scenario,
     motor: &wheeldiag_sim::drive::MotorParams,
 ) -> Result<()> {
-    std::fs::write(dir.join("meta.toml"), meta_text(s, motor)?)?;
+    crate::output::write_in(&dir.join("meta.toml"), meta_text(s, motor)?)?;
     Ok(())
 }
 
@@ -269,9 +269,9 @@ pub fn execute(cfg: &SimulateConfig, figures: DrawFigures<'_>) -> Result<Simulat
         None => Vec::new(),
     };
     let diagnosis = DiagnosisFile::new(&cfg.scenario.name, cfg.scenario.duration, events);
-    std::fs::write(dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
+    crate::output::write_in(&dir.join("diagnosis.json"), diagnosis.to_json()? + "\n")?;
     if cfg.path.is_file() {
-        std::fs::copy(&cfg.path, dir.join("scenario.toml"))?;
+        crate::output::copy_in(&cfg.path, &dir.join("scenario.toml"))?;
     }
     let plots = if cfg.plots {
         figures(&cfg.scenario, &collector, &dir)

@@ -38,9 +38,7 @@ pub fn analyze(
             ("analysis.md", &md),
             ("analysis.json", &json),
         ] {
-            let path = out.path().join(name);
-            std::fs::write(&path, body)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            wheeldiag_session::output::write_in(&out.path().join(name), body)?;
         }
         out.commit()?;
     }

@@ -100,7 +100,7 @@ pub fn calibrate(args: CalibrateArgs, quiet: bool) -> Result<()> {
     let text = cal.to_toml(&args.file.display().to_string(), &opts);
     match args.out {
         Some(p) => {
-            std::fs::write(&p, &text).with_context(|| format!("cannot write {}", p.display()))?;
+            wheeldiag_session::output::write_file(&p, text.as_bytes())?;
             if !quiet {
                 println!(
                     "{} fault-free runs ({:.3} h): debounce {} s, threshold scales {:?}, low level {:.3}; wrote {}",

@@ -110,6 +110,10 @@ pub enum Command {
         #[arg(long)]
         library: Option<PathBuf>,
     },
+    /// Drive N simulated hours of fault-free mixed driving through the diagnoser (ignition
+    /// cycles, stops, sine / lane-change / step steer, changing roads): false alarms, the
+    /// learnt quantities every minute, memory; OUT/summary.json, learnt.csv, index.html.
+    Soak(SoakArgs),
     /// List the built-in vehicle, motor and sensor presets with every parameter, unit and source.
     Presets {
         /// Show only this preset.
@@ -162,6 +166,33 @@ pub enum CampaignAction {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// `wheeldiag soak` arguments.
+#[derive(Debug, clap::Args)]
+pub struct SoakArgs {
+    /// Simulated hours.
+    #[arg(long, default_value_t = 10.0)]
+    pub hours: f64,
+    /// Simulated minutes instead of hours (a short soak).
+    #[arg(long, conflicts_with = "hours")]
+    pub minutes: Option<f64>,
+    /// Seed of the drive: the same seed gives the same soak.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Shortest and longest ignition cycle, minutes.
+    #[arg(long, value_delimiter = ',', num_args = 2, default_value = "20,40")]
+    pub cycle_minutes: Vec<f64>,
+    /// One diagnoser through all cycles (learnt quantities carried over) instead of a fresh
+    /// diagnoser per ignition cycle.
+    #[arg(long)]
+    pub keep_diagnoser: bool,
+    /// Output folder (replaced if it exists).
+    #[arg(long, default_value = "out/soak")]
+    pub out: PathBuf,
+    /// Skip the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// `wheeldiag calibrate` arguments.
@@ -337,6 +368,7 @@ pub fn run(cli: Cli) -> Result<()> {
         }
         Command::Campaign(args) => crate::campaign_cmd::campaign(args, cli.quiet),
         Command::Calibrate(args) => crate::campaign_cmd::calibrate(args, cli.quiet),
+        Command::Soak(args) => crate::soak_cmd::soak(args, cli.quiet),
         Command::Analyze {
             model,
             out,

@@ -3,7 +3,8 @@
 //!
 //! - [`cli`]: arguments (clap) to validated configurations, dispatch, the output lines;
 //! - [`campaign_cmd`]: `campaign` (and `campaign merge`), `calibrate`;
-//! - [`progress`]: the campaign's progress bar;
+//! - [`progress`]: the progress bars of `campaign` and `soak`;
+//! - [`soak_cmd`]: `soak`;
 //! - [`presets_cmd`]: the listing of `presets`;
 //! - [`analyze_cmd`]: `analyze`, the structural analysis (`wheeldiag-analyze`).
 //!
@@ -18,6 +19,7 @@ mod campaign_cmd;
 mod cli;
 mod presets_cmd;
 mod progress;
+mod soak_cmd;
 
 use clap::Parser;
 

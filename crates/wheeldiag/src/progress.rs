@@ -1,10 +1,13 @@
-//! The progress bar of `wheeldiag campaign` on stderr (indicatif), as the campaign crate's
-//! [`Progress`]: made when the runs start, cleared when they end.
+//! The progress bars on stderr (indicatif): `wheeldiag campaign`'s, as the campaign crate's
+//! [`Progress`], made when the runs start, cleared when they end; `wheeldiag soak`'s
+//! ([`MinutesBar`]).
 
 use anyhow::{Result, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::sync::OnceLock;
+use std::io::IsTerminal;
 use wheeldiag_campaign::exec::Progress;
+use wheeldiag_campaign::soak::SoakProgress;
 
 /// A bar of runs done.
 pub struct RunsBar {
@@ -42,5 +45,43 @@ impl Progress for RunsBar {
         if let Some(b) = self.bar.get() {
             b.finish_and_clear();
         }
+    }
+}
+
+/// The bar of `wheeldiag soak`: simulated minutes done, false alarms so far; hidden when
+/// stderr is not a terminal or with `--quiet`.
+pub struct MinutesBar {
+    bar: ProgressBar,
+}
+
+impl MinutesBar {
+    /// A bar, shown once the soak starts (unless `quiet` or stderr is not a terminal).
+    pub fn new(quiet: bool) -> Result<Self> {
+        let style = ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} simulated min  {per_sec}  ETA {eta}  {msg}",
+        )
+        .map_err(|e| anyhow!("progress bar: {e}"))?;
+        let bar = if quiet || !std::io::stderr().is_terminal() {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(0)
+        };
+        bar.set_style(style);
+        Ok(MinutesBar { bar })
+    }
+}
+
+impl SoakProgress for MinutesBar {
+    fn start(&self, minutes: u64) {
+        self.bar.set_length(minutes);
+    }
+
+    fn minute(&self, done: u64, false_alarms: usize) {
+        self.bar.set_position(done);
+        self.bar.set_message(format!("{false_alarms} false alarms"));
+    }
+
+    fn finish(&self) {
+        self.bar.finish_and_clear();
     }
 }

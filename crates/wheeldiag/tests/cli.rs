@@ -947,3 +947,328 @@ fn analyze_names_a_bad_model_file_and_its_entry() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The names in `dir`, sorted.
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    v.sort();
+    v
+}
+
+/// A short soak: no false alarm, the learnt quantities finite and inside their bounds, memory
+/// not growing from the first to the last minute (beyond a generous margin: the process is
+/// alone, but allocators keep what they freed), the folder complete and nothing else left.
+#[test]
+fn a_short_soak_raises_no_false_alarm_stays_bounded_and_writes_its_folder_whole() {
+    let dir = scratch("soak");
+    let out = dir.join("soak");
+    let o = wheeldiag(&[
+        "soak",
+        "--minutes",
+        "3",
+        "--cycle-minutes",
+        "1,2",
+        "--seed",
+        "7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{}{stdout}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("0 false alarms"), "{stdout}");
+    assert_eq!(
+        names_in(&out),
+        [
+            "false_alarms.csv",
+            "index.html",
+            "learnt.csv",
+            "learnt.png",
+            "memory.png",
+            "summary.json"
+        ]
+    );
+    assert_eq!(names_in(&dir), ["soak"]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["schema"], "wheeldiag.soak.v1");
+    assert_eq!(s["false_alarms"].as_array().unwrap().len(), 0, "{s:#}");
+    assert_eq!(s["bound_violations"].as_u64(), Some(0), "{s:#}");
+    // 1-2 minute cycles in 3 minutes: at least two ignition cycles, each ending at standstill.
+    let cycles = s["cycles"].as_array().unwrap();
+    assert!(cycles.len() >= 2, "{cycles:?}");
+    let total: f64 = cycles.iter().map(|c| c["duration"].as_f64().unwrap()).sum();
+    assert_eq!(total, 180.0);
+    // Minutes 0, 1, 2 (and 3 if the last sample reaches it).
+    assert!(s["minutes"].as_u64().unwrap() >= 3);
+    let learnt = s["learnt"].as_array().unwrap();
+    assert_eq!(learnt.len(), 21);
+    for q in learnt {
+        let (min, max) = (q["min"].as_f64(), q["max"].as_f64());
+        let (lo, hi) = (q["lower_bound"].as_f64(), q["upper_bound"].as_f64());
+        assert!(
+            matches!((min, max, lo, hi), (Some(a), Some(b), Some(l), Some(h)) if l <= a && a <= b && b <= h),
+            "{q}"
+        );
+    }
+    // The learnt k_x moved from its nominal value (the quantities are really read).
+    let kx = &learnt[0];
+    assert!(kx["max"].as_f64() > kx["min"].as_f64(), "{kx}");
+    let m = &s["memory"];
+    if Path::new("/proc/self/status").exists() {
+        assert_eq!(m["measured"], true);
+        let first = m["rss_first_kb"].as_f64().unwrap();
+        let last = m["rss_last_kb"].as_f64().unwrap();
+        assert!(first > 0.0);
+        assert!(last <= 1.5 * first + 64.0 * 1024.0, "{m}");
+    }
+    let csv = std::fs::read_to_string(out.join("learnt.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().starts_with("t_h,cycle,kx,kx_calibrated,mass"));
+    assert_eq!(lines.count() as u64, s["minutes"].as_u64().unwrap());
+    let html = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(html.contains("0 in 0.05 h") && html.contains("learnt.png"), "{html}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The soak's options are checked by name before anything is written.
+#[test]
+fn soak_options_are_named_and_nothing_is_written() {
+    let dir = scratch("soak-bad");
+    let out = dir.join("soak");
+    let o = wheeldiag(&[
+        "soak",
+        "--minutes",
+        "3",
+        "--cycle-minutes",
+        "5,2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--cycle-minutes"));
+    assert_eq!(names_in(&dir), Vec::<String>::new());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Runs `script` (sh) in a private mount namespace where `$M` is a fresh tmpfs of `kb` kB,
+/// with `$BIN` the wheeldiag binary; what the script leaves in `$M` is copied to `snap` after
+/// each `snap N` call (`snap` is a shell function: `cp -a $M/. $SNAP/N`). `None` when this
+/// system cannot make one (no `unshare`, no user namespaces), which the tests report.
+fn in_tmpfs(kb: u32, script: &str, snap: &Path) -> Option<Output> {
+    let mnt = snap.join("mnt");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let probe = Command::new("unshare")
+        .args(["-rm", "sh", "-c"])
+        .arg(format!(
+            "mount -t tmpfs -o size=64k tmpfs '{}'",
+            mnt.display()
+        ))
+        .output();
+    if !probe.map(|o| o.status.success()).unwrap_or(false) {
+        // As root a mount namespace must work: only an unprivileged CI may lack one.
+        let root = std::fs::read_to_string("/proc/self/status")
+            .map(|s| s.lines().any(|l| l.starts_with("Uid:\t0\t")))
+            .unwrap_or(false);
+        assert!(!root, "unshare -rm with a tmpfs mount fails as root");
+        eprintln!("skipped: no private tmpfs can be mounted here (unshare -rm)");
+        return None;
+    }
+    let full = format!(
+        "set -u\nmount -t tmpfs -o size={kb}k tmpfs \"$M\" || exit 99\nsnap() {{ mkdir -p \"$SNAP/$1\"; cp -a \"$M/.\" \"$SNAP/$1/\"; }}\n{script}\n"
+    );
+    Some(
+        Command::new("unshare")
+            .args(["-rm", "sh", "-c", &full])
+            .env("M", &mnt)
+            .env("SNAP", snap)
+            .env("BIN", env!("CARGO_BIN_EXE_wheeldiag"))
+            .output()
+            .expect("unshare runs"),
+    )
+}
+
+/// The exit codes the script echoes as `rc NAME=CODE`.
+fn codes(o: &Output) -> std::collections::BTreeMap<String, i32> {
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| l.strip_prefix("rc "))
+        .filter_map(|l| {
+            let (k, v) = l.split_once('=')?;
+            Some((k.to_string(), v.trim().parse().ok()?))
+        })
+        .collect()
+}
+
+/// A full disk (a small tmpfs): each command family either writes its complete output or
+/// leaves the previous one untouched, with no half folder and no temporary left behind, and
+/// the error names the output path.
+#[test]
+fn a_full_disk_leaves_the_complete_output_or_the_old_one_for_every_command_family() {
+    let dir = scratch("enospc");
+    let scenario = write(&dir, "s.toml", SHORT);
+    let scenarios = dir.join("scenarios");
+    std::fs::create_dir_all(&scenarios).unwrap();
+    write(&scenarios, "short.toml", SHORT);
+    let campaign = write(&dir, "tiny.toml", TINY_CAMPAIGN);
+    // A recording to diagnose, written outside the tmpfs.
+    let live = dir.join("live");
+    let o = wheeldiag(&[
+        "-q",
+        "simulate",
+        scenario.to_str().unwrap(),
+        "--out",
+        live.to_str().unwrap(),
+        "--record",
+        "--no-plots",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = live.join("record");
+    let (s, r, sc, c) = (
+        scenario.to_str().unwrap(),
+        rec.to_str().unwrap(),
+        scenarios.to_str().unwrap(),
+        campaign.to_str().unwrap(),
+    );
+    // Small first (fits), then large (does not fit) into the same target.
+    let script = format!(
+        r#"
+"$BIN" -q simulate '{s}' --out "$M/sim" --no-plots; echo "rc sim_small=$?"
+snap sim_small
+"$BIN" -q simulate '{s}' --out "$M/sim" --record 2>"$SNAP/sim_big.err"; echo "rc sim_big=$?"
+snap sim_big
+rm -rf "$M/sim"
+"$BIN" -q diagnose '{r}' --out "$M/diag" --no-plots; echo "rc diag_small=$?"
+snap diag_small
+"$BIN" -q diagnose '{r}' --out "$M/diag" 2>"$SNAP/diag_big.err"; echo "rc diag_big=$?"
+snap diag_big
+rm -rf "$M/diag"
+"$BIN" -q paper --scenarios '{sc}' --out "$M/paper" 2>"$SNAP/paper.err"; echo "rc paper=$?"
+snap paper
+"$BIN" -q campaign '{c}' --jobs 1 --out "$M/campaign" 2>"$SNAP/campaign.err"; echo "rc campaign=$?"
+snap campaign
+"#
+    );
+    let Some(o) = in_tmpfs(600, &script, &dir) else {
+        return;
+    };
+    let rc = codes(&o);
+    let err = |name: &str| std::fs::read_to_string(dir.join(format!("{name}.err"))).unwrap();
+    let mnt = dir.join("mnt");
+    assert_eq!(
+        rc.get("sim_small"),
+        Some(&0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let small = names_in(&dir.join("sim_small/sim"));
+    assert!(small.contains(&"diagnosis.json".to_string()), "{small:?}");
+    for (step, target, name) in [
+        ("sim_big", "sim", "sim"),
+        ("diag_big", "diag", "diag"),
+        ("paper", "", "paper"),
+    ] {
+        assert_ne!(rc.get(step), Some(&0), "{step} fits in 600 kB: make it bigger");
+        let e = err(step);
+        let path = mnt.join(name).display().to_string();
+        assert!(
+            e.contains(&path) && e.contains("No space left on device"),
+            "{step}: {e}"
+        );
+        let left = names_in(&dir.join(step));
+        // Only the previous complete output, or nothing: never a temporary.
+        assert!(left.iter().all(|n| !n.contains(".tmp-")), "{step}: {left:?}");
+        if target.is_empty() {
+            assert!(!left.contains(&name.to_string()), "{step}: {left:?}");
+        } else {
+            assert_eq!(left, [target], "{step}");
+            assert_eq!(
+                names_in(&dir.join(step).join(target)),
+                names_in(&dir.join(format!("{target}_small")).join(target)),
+                "{step}: the old output was changed"
+            );
+        }
+    }
+    assert_eq!(rc.get("diag_small"), Some(&0));
+    // The tiny campaign's folder is small: it fits whole.
+    assert_eq!(rc.get("campaign"), Some(&0), "{}", err("campaign"));
+    let camp = names_in(&dir.join("campaign/campaign"));
+    for f in ["campaign.toml", "index.html", "metrics.json", "runs.jsonl"] {
+        assert!(camp.contains(&f.to_string()), "{camp:?}");
+    }
+    assert!(
+        names_in(&dir.join("campaign"))
+            .iter()
+            .all(|n| !n.contains(".tmp-"))
+    );
+    // And the campaign in a disk too small for it: nothing.
+    let script = format!(
+        r#"
+"$BIN" -q campaign '{c}' --jobs 1 --out "$M/campaign" 2>"$SNAP/campaign_full.err"; echo "rc campaign=$?"
+snap campaign_full
+"#
+    );
+    let o = in_tmpfs(8, &script, &dir).unwrap();
+    assert_ne!(codes(&o).get("campaign"), Some(&0));
+    let e = err("campaign_full");
+    assert!(e.contains(&mnt.join("campaign").display().to_string()), "{e}");
+    assert_eq!(names_in(&dir.join("campaign_full")), Vec::<String>::new());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A killed run leaves only its `<out>.tmp-<pid>` sibling, never a half folder at the target;
+/// the next run writing the same target removes it.
+#[test]
+fn a_killed_run_leaves_only_its_temporary_and_the_next_run_cleans_it() {
+    let dir = scratch("kill");
+    let long = write(
+        &dir,
+        "long.toml",
+        &SHORT.replace("duration = 0.5", "duration = 120.0"),
+    );
+    let short = write(&dir, "s.toml", SHORT);
+    let out = dir.join("out");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wheeldiag"))
+        .args(["-q", "simulate", long.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .spawn()
+        .unwrap();
+    let tmp = dir.join(format!("out.tmp-{}", child.id()));
+    let started = std::time::Instant::now();
+    // Wait until the run has written into its temporary (its traces stream as it runs).
+    while !tmp.join("residuals.csv").is_file() {
+        assert!(
+            started.elapsed().as_secs() < 120,
+            "no temporary folder appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert!(!status.success());
+    assert_eq!(names_in(&dir), ["long.toml", &format!("out.tmp-{}", status_pid(&tmp)), "s.toml"]);
+    assert!(!out.exists());
+    let o = wheeldiag(&["-q", "simulate", short.to_str().unwrap(), "--out", out.to_str().unwrap(), "--no-plots"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(names_in(&dir), ["long.toml", "out", "s.toml"]);
+    assert!(out.join("diagnosis.json").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The pid in a temporary's name.
+fn status_pid(tmp: &Path) -> String {
+    tmp.file_name()
+        .unwrap()
+        .to_string_lossy()
+        .rsplit('-')
+        .next()
+        .unwrap()
+        .to_string()
+}

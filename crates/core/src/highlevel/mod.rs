@@ -28,6 +28,7 @@
 
 pub mod config;
 pub mod error;
+mod learnt;
 
 pub use config::{DebounceTimes, HighLevelConfig};
 pub use error::{ConfigError, ConfigErrorKind};

@@ -15,6 +15,7 @@ pub mod inputs;
 pub mod kx;
 pub mod kx_calibration;
 pub mod lateral;
+pub mod learnt;
 pub mod mass;
 pub mod radius;
 pub mod wheel;
