@@ -154,7 +154,10 @@ pub fn cycle_plan(
 ) -> CyclePlan {
     let mut rng = crate::sample::run_rng(opts.seed ^ 0x50a6_50a6_50a6_50a6, index);
     let (lo, hi) = opts.cycle_minutes;
-    let duration = (uniform(&mut rng, lo, hi) * 60.0).round().min(left.round()).max(60.0);
+    let duration = (uniform(&mut rng, lo, hi) * 60.0)
+        .round()
+        .max(60.0)
+        .min(left.round().max(1.0));
     let mu = (uniform(&mut rng, 0.5, 1.0) * 100.0).round() / 100.0;
     let noise_seed = u64::from(rng.random::<u32>());
     // Speed: piecewise-linear target (the built-in speed controller follows it).
@@ -189,8 +192,8 @@ pub fn cycle_plan(
         // A lateral manoeuvre during the cruise, at a lateral acceleration the road allows.
         let kind = rng.random_range(0..4u32);
         let ay = uniform(&mut rng, 0.5, 3.0).min(0.6 * mu * 9.81);
-        let amp = (if rng.random_bool(0.5) { 1.0 } else { -1.0 })
-            * steer.steer_for(ay, v).min(MAX_STEER);
+        let amp =
+            (if rng.random_bool(0.5) { 1.0 } else { -1.0 }) * steer.steer_for(ay, v).min(MAX_STEER);
         let t0 = t + uniform(&mut rng, 3.0, 8.0);
         let room = cruise - (t0 - t) - 3.0;
         match kind {
@@ -500,7 +503,8 @@ struct Feed<'a> {
 impl Feed<'_> {
     fn minute(&mut self, t: f64) {
         while t >= *self.next_minute as f64 * 60.0 {
-            let values = learnt(self.run.diagnoser(), &self.motor).map_or([f64::NAN; QUANTITIES], |l| l.0);
+            let values =
+                learnt(self.run.diagnoser(), &self.motor).map_or([f64::NAN; QUANTITIES], |l| l.0);
             let (rss_kb, hwm_kb) = memory_kb().unwrap_or((0, 0));
             self.rows.push(MinuteRow {
                 t_h: *self.next_minute as f64 / 60.0,
@@ -656,9 +660,15 @@ pub fn run(opts: &SoakOptions, out: &Path, progress: &dyn SoakProgress) -> Resul
     let bounds_now = bounds_now.unwrap_or([(f64::NEG_INFINITY, f64::INFINITY); QUANTITIES]);
     let summary = summarise(opts, cycles, alarms, &rows, &bounds_now, total, wall);
     let p = dir.path();
-    write_in(&p.join("summary.json"), serde_json::to_string_pretty(&summary)? + "\n")?;
+    write_in(
+        &p.join("summary.json"),
+        serde_json::to_string_pretty(&summary)? + "\n",
+    )?;
     write_in(&p.join("learnt.csv"), learnt_csv(&rows))?;
-    write_in(&p.join("false_alarms.csv"), alarms_csv(&summary.false_alarms))?;
+    write_in(
+        &p.join("false_alarms.csv"),
+        alarms_csv(&summary.false_alarms),
+    )?;
     let mut figures = Vec::new();
     if opts.plots && !rows.is_empty() {
         let c = columns(&rows);
@@ -820,12 +830,19 @@ fn columns(rows: &[MinuteRow]) -> Columns {
 
 fn learnt_figure(c: &Columns) -> Figure<'_> {
     let names = quantity_names();
-    let mut fig = Figure::new("Learnt quantities, sampled every simulated minute", "time [h]");
+    let mut fig = Figure::new(
+        "Learnt quantities, sampled every simulated minute",
+        "time [h]",
+    );
     let groups: [(&str, &str, Vec<usize>); 6] = [
         ("k_x: online and calibrated", "k_x [-]", vec![0, 1]),
         ("vehicle mass", "mass [kg]", vec![2]),
         ("sensor offsets", "offset [rad/s, m/s2]", vec![3, 4]),
-        ("rolling-radius slip offsets", "offset [-]", vec![5, 6, 7, 8]),
+        (
+            "rolling-radius slip offsets",
+            "offset [-]",
+            vec![5, 6, 7, 8],
+        ),
         ("dead-time voltage per drive", "dv [V]", vec![9, 12, 15, 18]),
         (
             "flux (V s) and resistance (ohm) errors per drive",
@@ -862,7 +879,12 @@ fn page(s: &SoakSummary, figures: &[&str]) -> Result<String> {
     let t = env
         .get_template("soak")
         .map_err(|e| Error::Soak(format!("page template: {e}")))?;
-    t.render(minijinja::context! { s => s, figures => figures })
+    #[derive(Serialize)]
+    struct Page<'a> {
+        s: &'a SoakSummary,
+        figures: &'a [&'a str],
+    }
+    t.render(minijinja::value::Serde(&Page { s, figures }))
         .map_err(|e| Error::Soak(format!("page: {e}")))
 }
 

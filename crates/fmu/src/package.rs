@@ -19,7 +19,6 @@ use crate::layout::{Causality, Layout};
 use crate::params::{motor_base, vehicle_base};
 use crate::xml::{FmiVersion, model_description, num};
 use crate::zip::{Entry, archive};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// File name of the parameter defaults in `resources/`.

@@ -3,7 +3,7 @@
 //! format and, with `--out`, written in all three.
 
 use crate::cli::AnalyzeFormat;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::path::Path;
 use wheeldiag_analyze::{Model, Options, analyze as run, format};
 

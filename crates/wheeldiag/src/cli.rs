@@ -181,7 +181,7 @@ pub struct SoakArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Shortest and longest ignition cycle, minutes.
-    #[arg(long, value_delimiter = ',', num_args = 2, default_value = "20,40")]
+    #[arg(long, value_delimiter = ',', default_value = "20,40")]
     pub cycle_minutes: Vec<f64>,
     /// One diagnoser through all cycles (learnt quantities carried over) instead of a fresh
     /// diagnoser per ignition cycle.

@@ -4,8 +4,8 @@
 
 use anyhow::{Result, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::sync::OnceLock;
 use std::io::IsTerminal;
+use std::sync::OnceLock;
 use wheeldiag_campaign::exec::Progress;
 use wheeldiag_campaign::soak::SoakProgress;
 

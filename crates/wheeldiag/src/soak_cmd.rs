@@ -40,7 +40,10 @@ pub fn soak(args: SoakArgs, quiet: bool) -> Result<()> {
             s.false_alarms
                 .iter()
                 .take(10)
-                .map(|a| format!("\n    {:10.3} s  cycle {}  {}", a.detected_at, a.cycle, a.fault))
+                .map(|a| format!(
+                    "\n    {:10.3} s  cycle {}  {}",
+                    a.detected_at, a.cycle, a.fault
+                ))
                 .collect::<String>()
         );
         println!(
