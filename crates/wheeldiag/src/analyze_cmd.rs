@@ -3,7 +3,7 @@
 //! format and, with `--out`, written in all three.
 
 use crate::cli::AnalyzeFormat;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::path::Path;
 use wheeldiag_analyze::{Model, Options, analyze as run, format};
 
@@ -38,9 +38,7 @@ pub fn analyze(
             ("analysis.md", &md),
             ("analysis.json", &json),
         ] {
-            let path = out.path().join(name);
-            std::fs::write(&path, body)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            wheeldiag_session::output::write_in(&out.path().join(name), body)?;
         }
         out.commit()?;
     }
