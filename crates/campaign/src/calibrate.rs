@@ -573,7 +573,7 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
     let sequential_peaks = match o.sequential {
         None => None,
         Some(max_drift) => {
-            if !(max_drift >= DRIFTS[0] && max_drift < DESIGN_LEVEL) {
+            if !(DRIFTS[0]..DESIGN_LEVEL).contains(&max_drift) {
                 return Err(Error::BadDrift(max_drift));
             }
             let runs: Vec<SequentialPeaks> = pool.install(|| {

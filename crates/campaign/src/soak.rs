@@ -312,12 +312,12 @@ pub fn quantity_names() -> Vec<String> {
 /// Number of learnt quantities.
 pub const QUANTITIES: usize = 9 + 12;
 
+/// The learnt quantities in [`quantity_names`] order and their bounds `(lo, hi)`.
+pub type Learnt = ([f64; QUANTITIES], [(f64, f64); QUANTITIES]);
+
 /// The learnt quantities of `d` in [`quantity_names`] order, and their bounds `(lo, hi)`
 /// (see [`bounds`]) for the drives' nominal model `mm`.
-pub fn learnt(
-    d: &Diagnoser,
-    mm: &MotorModel,
-) -> Option<([f64; QUANTITIES], [(f64, f64); QUANTITIES])> {
+pub fn learnt(d: &Diagnoser, mm: &MotorModel) -> Option<Learnt> {
     let h = d.high_level()?.learnt();
     let mut v = [0.0; QUANTITIES];
     let mut b = [(0.0, 0.0); QUANTITIES];
@@ -926,8 +926,8 @@ mod tests {
         let (mut m, mut stops) = ([0; 3], 0);
         for i in 0..20 {
             let p = cycle_plan(&opts, &model(), i, 0.0, 1e9);
-            for k in 0..3 {
-                m[k] += p.manoeuvres[k];
+            for (n, k) in m.iter_mut().zip(p.manoeuvres) {
+                *n += k;
             }
             stops += p.stops;
         }

@@ -4,7 +4,7 @@
 //! - [`cli`]: arguments (clap) to validated configurations, dispatch, the output lines;
 //! - [`campaign_cmd`]: `campaign` (and `campaign merge`), `calibrate`;
 //! - [`progress`]: the progress bars of `campaign` and `soak`;
-//! - [`soak_cmd`]: `soak`;
+//! - [`soak_cmd`]: the `soak` command;
 //! - [`presets_cmd`]: the listing of `presets`;
 //! - [`analyze_cmd`]: `analyze`, the structural analysis (`wheeldiag-analyze`).
 //!
