@@ -130,6 +130,8 @@ pub struct Diagnoser {
     /// fault they named, per wheel.
     absorbed: [Option<HighLevelFault>; 4],
     grace: f64,
+    /// The last finite time handed in (a non-finite one is replaced by it).
+    last_t: f64,
     pending: EventChanges<DiagnosedFault, MAX_CHANGES>,
     lost: u32,
     out: DiagnoserOutput,
@@ -147,7 +149,7 @@ fn target(e: &Event<FaultTarget>, tolerable: bool) -> DiagnosedEvent {
 }
 
 fn ended(mut e: DiagnosedEvent, t: f64) -> EventChange<DiagnosedFault> {
-    e.cleared_at = Some(t);
+    e.cleared_at = Some(crate::isolation::debounce::cleared_time(e.detected_at, t));
     EventChange::Ended(e)
 }
 
@@ -172,6 +174,7 @@ impl Diagnoser {
             sensor_cleared: [None; 4],
             absorbed: [None; 4],
             grace,
+            last_t: 0.0,
             pending: EventChanges::default(),
             lost: 0,
             out: DiagnoserOutput {
@@ -223,6 +226,17 @@ impl Diagnoser {
         &self.low[motor.index().min(3)]
     }
 
+    /// `t` if finite (and remembered), else the last finite time: an event time is never
+    /// `NaN` or infinite.
+    fn clock(&mut self, t: f64) -> f64 {
+        if t.is_finite() {
+            self.last_t = t;
+            t
+        } else {
+            self.last_t
+        }
+    }
+
     fn push(&mut self, c: EventChange<DiagnosedFault>) {
         if !self.pending.push(c) {
             self.lost = self.lost.saturating_add(1);
@@ -261,6 +275,7 @@ impl Diagnoser {
         if self.high.is_none() {
             return;
         }
+        let t = self.clock(t);
         let w = motor.index().min(3);
         let h_w = self.h_event.get(w).is_some_and(Option::is_some);
         for ch in changes.iter() {
@@ -357,6 +372,7 @@ impl Diagnoser {
         t: f64,
         changes: impl Iterator<Item = &'a EventChange<HighLevelFault>>,
     ) -> &DiagnoserOutput {
+        let t = self.clock(t);
         for ch in changes {
             let (e, began) = match ch {
                 EventChange::Began(e) => (*e, true),

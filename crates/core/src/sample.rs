@@ -1,6 +1,27 @@
 //! The measurement samples the diagnoser reads: what a vehicle's data logger records
 //! (`spec/channels.md`). A missing sample is `NaN` (an empty CSV field, a Parquet null, a
 //! dropout fault); the diagnoser flags it, it never propagates it into a result.
+//!
+//! A channel value of magnitude above [`MAX_MAGNITUDE`] is no measurement of any channel (in
+//! their SI units: m/s², rad/s, m/s, rad, N·m, A, V); the diagnoser takes it as missing
+//! ([`bounded`]), as it does ±∞. Such values (a corrupt log, a bit flip in a float) would
+//! otherwise overflow the squares and products of the models to ∞ and their differences to
+//! `NaN` (issue 17: `ia = 1e300` gave an infinite threshold, `ax = 1e300` a `NaN` mass).
+//! The sample time is not bounded.
+
+/// The largest channel magnitude the diagnoser reads as a measurement (1e9 in the channel's
+/// SI unit: far beyond any sensor's range, far below where `x²·y` overflows).
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
+/// `x` if `|x| <= MAX_MAGNITUDE`, `NaN` (missing) otherwise, also for ±∞ and `NaN`.
+#[inline(always)]
+pub fn bounded(x: f64) -> f64 {
+    if x.abs() <= MAX_MAGNITUDE {
+        x
+    } else {
+        f64::NAN
+    }
+}
 
 /// One vehicle-rate sample (default 1 kHz): IMU, speeds, steering, wheel speeds and the torque
 /// commands sent to the four drives. Arrays are in wheel order FL, FR, RL, RR

@@ -271,6 +271,17 @@ impl HighLevelDiagnoser {
 
     /// Diagnoses one vehicle sample.
     pub fn step(&mut self, s: &VehicleSample) -> &HighLevelOutput {
+        // A time that is not a number is the last one (events carry finite times).
+        let held;
+        let s = if s.t.is_finite() {
+            s
+        } else {
+            held = VehicleSample {
+                t: self.out.t,
+                ..*s
+            };
+            &held
+        };
         let x = self.inputs.condition(s);
         // The online k_x is held while r6 fired in the last step (and for the hold time
         // after): an accelerometer fault corrupts eq. (13)'s numerator, and the memory would

@@ -204,6 +204,14 @@ pub struct Event<F> {
     pub candidates: u32,
 }
 
+/// When an event detected at `detected_at` clears at sample time `t`: `t`, or `detected_at`
+/// if `t` is earlier (a clock that went back; an event never clears before it was detected)
+/// or not a number.
+#[inline]
+pub fn cleared_time(detected_at: f64, t: f64) -> f64 {
+    if t >= detected_at { t } else { detected_at }
+}
+
 /// A begin or an end of an event.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum EventChange<F> {
@@ -326,7 +334,7 @@ impl<F: Copy, const N: usize> EventManager<F, N> {
             }
             Transition::Healed => {
                 let mut e = active.take()?;
-                e.cleared_at = Some(ctx.t);
+                e.cleared_at = Some(cleared_time(e.detected_at, ctx.t));
                 Some(EventChange::Ended(e))
             }
         }

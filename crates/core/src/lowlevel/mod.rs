@@ -57,7 +57,7 @@ use crate::isolation::debounce::{
 use crate::math::angle::wrap_2pi;
 use crate::math::park::Dq;
 use crate::motor::MotorModel;
-use crate::sample::MotorSample;
+use crate::sample::{MotorSample, bounded};
 use position::{PositionResidual, PositionThreshold};
 use residual::{Corrections, ResidualGenerator};
 use threshold::{Threshold, Uncertainty};
@@ -319,6 +319,21 @@ impl LowLevelDiagnoser {
 
     /// Diagnoses one motor sample.
     pub fn step(&mut self, s: &MotorSample) -> &LowLevelOutput {
+        // A value beyond any sensor's range is missing (`sample::bounded`); a time that is not
+        // a number is the last one (events carry finite times).
+        let s = &MotorSample {
+            t: if s.t.is_finite() { s.t } else { self.out.t },
+            ia: bounded(s.ia),
+            ib: bounded(s.ib),
+            theta: bounded(s.theta),
+            omega_r: if (s.omega_r * self.np * self.h).abs() <= MAX_TURN_PER_STEP {
+                s.omega_r
+            } else {
+                f64::NAN
+            },
+            vd: bounded(s.vd),
+            vq: bounded(s.vq),
+        };
         // One test for the usual sample (every channel finite).
         let all_finite = ((nan_unless_finite(s.ia) + nan_unless_finite(s.ib))
             + (nan_unless_finite(s.theta) + nan_unless_finite(s.omega_r))
@@ -571,6 +586,13 @@ impl LowLevelDiagnoser {
         self.idle = idle;
     }
 }
+
+/// The largest electrical angle (rad) the rotor may turn in one sample, `n_p |ω_r| h`: a
+/// larger speed is outside the discretised model's validity (`motor::discrete`: its series
+/// is good to 1.4·10⁻³ at 1 rad and diverges beyond a few) and is taken as missing (issue
+/// 17: `ω_r = 1.6e8 rad/s` at 20 kHz made the prediction, and so the thresholds, infinite).
+/// At 20 kHz with 4 pole pairs it is 5000 rad/s, ten times the seed paper's top speed.
+pub const MAX_TURN_PER_STEP: f64 = 1.0;
 
 /// 0 for a finite `x`, NaN for ±∞ and NaN (a sum of these is 0 exactly if all are finite).
 #[inline(always)]

@@ -117,9 +117,11 @@ fn median3(a: f64, b: f64, c: f64) -> f64 {
 fn channels(s: &VehicleSample) -> [f64; CHANNELS] {
     let [o0, o1, o2, o3] = s.omega;
     let [t0, t1, t2, t3] = s.torque_cmd;
+    // A value beyond any sensor's range is missing (`sample::bounded`).
     [
         s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, o0, o1, o2, o3, t0, t1, t2, t3,
     ]
+    .map(crate::sample::bounded)
 }
 
 impl InputConditioner {
