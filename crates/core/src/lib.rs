@@ -9,7 +9,10 @@
 //!   `spec/scenario.md` and `spec/diagnosis-output.md`;
 //! - [`sample`]: the measurement samples the diagnoser reads ([`sample::VehicleSample`] at the
 //!   vehicle rate, [`sample::MotorSample`] at the motor-control rate). Live simulation and replay
-//!   of a recording both hand the diagnoser these types and nothing else;
+//!   of a recording both hand the diagnoser these types and nothing else. A channel beyond
+//!   [`sample::MAX_MAGNITUDE`] is missing, as `NaN` is; a non-finite sample time is the last
+//!   finite one (`tests/props_*.rs`: property tests of the step functions on any sample
+//!   sequence);
 //! - [`math`]: pure math that plant and diagnoser may share: Clarke/Park transforms (eqs. 31-32),
 //!   first-order filters, angle wrapping.
 #![no_std]
