@@ -437,6 +437,11 @@ impl Ctx<'_> {
     }
 }
 
+/// The most runs a campaign may have: run names are `NAME-000123` (six digits), and the
+/// campaign keeps a fault-free flag per run. Issue 17: `runs = 100000000000` aborted the
+/// process (an 800 GB allocation of the fault-free shuffle) instead of an error.
+pub const MAX_RUNS: u64 = 1_000_000;
+
 fn positive(x: f64) -> bool {
     x > 0.0
 }
@@ -472,12 +477,15 @@ impl CampaignSpec {
         };
         let runs = u64::try_from(*raw.runs.get_ref())
             .ok()
-            .filter(|&r| r > 0)
+            .filter(|&r| r > 0 && r <= MAX_RUNS)
             .ok_or_else(|| {
                 cx.err(
                     &raw.runs,
                     "runs",
-                    format!("must be > 0, got {}", raw.runs.get_ref()),
+                    format!(
+                        "must be > 0 and at most {MAX_RUNS}, got {}",
+                        raw.runs.get_ref()
+                    ),
                 )
             })?;
         let fault_free = cx.fraction(raw.fault_free, "fault_free", 0.2)?;
@@ -800,6 +808,18 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e.key, "magnitude.sensor.ax.stuck");
+    }
+
+    /// Issue 17 (fuzzing of campaign files): `runs = 100000000000` aborted the process on an
+    /// 800 GB allocation; it is an error naming the key and line, and the largest count works.
+    #[test]
+    fn runs_100000000000_is_an_error_not_an_abort() {
+        let e = CampaignSpec::parse("name = \"x\"\nruns = 100000000000\n", "c.toml").unwrap_err();
+        assert_eq!((e.line, e.key.as_str()), (Some(2), "runs"));
+        assert!(e.message.contains("at most 1000000"), "{e}");
+        let c = CampaignSpec::parse("name = \"x\"\nruns = 1000000\n", "c.toml").unwrap();
+        assert_eq!(c.runs, MAX_RUNS);
+        assert_eq!(crate::sample::fault_free_flags(&c).len(), 1_000_000);
     }
 
     /// Issue 17: a type error names its key as well as its line, nested ones included.
