@@ -43,4 +43,9 @@ printf '\001(0.001000) can0 123#0102030405060708\n(0.002000) can1 1ABCDEF0#FF00\
     >"$corpus/can_text_reader/candump"
 # DBC text for can_source (its other half, the BLF, starts from the empty input).
 seed can_source "$root/crates/logs/src/can/robustness_seed.dbc"
+# Inputs that crashed once (fixed since): regressions/TARGET/.
+for d in "$here"/regressions/*/; do
+    [ -d "$d" ] || continue
+    for f in "$d"*; do seed "$(basename "$d")" "$f"; done
+done
 ls "$corpus" | while read -r t; do echo "$t: $(ls "$corpus/$t" | wc -l) seeds"; done
