@@ -6,7 +6,7 @@
 //! their SI units: m/s², rad/s, m/s, rad, N·m, A, V); the diagnoser takes it as missing
 //! ([`bounded`]), as it does ±∞. Such values (a corrupt log, a bit flip in a float) would
 //! otherwise overflow the squares and products of the models to ∞ and their differences to
-//! `NaN` (issue 17: `ia = 1e300` gave an infinite threshold, `ax = 1e300` a `NaN` mass).
+//! `NaN` (issue 17: `ib = 1e300` gave an infinite threshold, `ax = 1e300` a `NaN` mass).
 //! The sample time is not bounded.
 
 /// The largest channel magnitude the diagnoser reads as a measurement (1e9 in the channel's
