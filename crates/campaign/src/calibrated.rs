@@ -1,9 +1,9 @@
 //! The thresholds of the `calibrated` variant (`--baseline`): the `[diagnosis]` table of
-//! `campaigns/calibrated.toml`, which `wheeldiag calibrate campaigns/calibration.toml --fit 0.999 --sequential 0.5`
+//! `campaigns/calibrated.toml`, which `wheeldiag calibrate campaigns/calibration.toml --fit 0.999 --sequential 0.7`
 //! wrote (every high-level threshold's shape fitted to the 0.999 quantile of fault-free sustained
 //! residuals, then scaled to a budget of 1 false alarm per hour; the low level's scaled). It is
 //! applied over a run's own settings, so the variant differs from `full` by these keys only.
-//! Its `sequential.*` keys (`--sequential 0.5`: the CUSUM's decision thresholds) are applied
+//! Its `sequential.*` keys (`--sequential 0.7`: the CUSUM's decision thresholds) are applied
 //! by the `sequential` variant only.
 
 use std::collections::BTreeMap;
