@@ -654,7 +654,15 @@ impl DiagnosisRun {
         cycles: &[Cycle],
         duration: f64,
     ) -> Result<(Vec<Event>, EventMemory)> {
-        let mut events = self.finish()?;
+        self.finish()?;
+        Ok(self.events_with_memory(cycles, duration))
+    }
+
+    /// Every event so far with its DTC status over the operation `cycles` (empty: one cycle
+    /// over `duration`), without finishing the traces: what [`Self::finish_with_memory`]
+    /// gives if the run ended now.
+    pub fn events_with_memory(&self, cycles: &[Cycle], duration: f64) -> (Vec<Event>, EventMemory) {
+        let mut events = self.events();
         let raw: Vec<DiagnosedEvent> = self.closed.iter().chain(&self.open).copied().collect();
         let (low_w, high_w) = (self.windows.1, self.windows.0);
         let window = |d: usize| match dtc_fault(d) {
@@ -674,7 +682,7 @@ impl DiagnosisRun {
         for (e, d) in events.iter_mut().zip(per_event) {
             e.dem = Some(d);
         }
-        Ok((events, memory))
+        (events, memory)
     }
 
     /// Every event so far (ended ones first, then those in progress, with `cleared_at =

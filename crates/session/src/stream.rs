@@ -24,6 +24,8 @@ pub struct StreamDiagnosis {
     inputs: [MotorInput; 4],
     last_vehicle: f64,
     last_motor: [f64; 4],
+    /// The last sample period of the main stream (the vehicle's, the motor's on the bench).
+    main_dt: f64,
 }
 
 impl StreamDiagnosis {
@@ -49,6 +51,7 @@ impl StreamDiagnosis {
             inputs: [input.clone(), input.clone(), input.clone(), input],
             last_vehicle: f64::NEG_INFINITY,
             last_motor: [f64::NEG_INFINITY; 4],
+            main_dt: 0.0,
         })
     }
 
@@ -96,7 +99,11 @@ impl StreamDiagnosis {
             }
             .into());
         }
+        let before = self.last_vehicle;
         Self::check_time(|| "vehicle".to_string(), &mut self.last_vehicle, s.t)?;
+        if before.is_finite() {
+            self.main_dt = s.t - before;
+        }
         self.run.vehicle_sample(s)
     }
 
@@ -106,7 +113,11 @@ impl StreamDiagnosis {
     pub fn motor_row(&mut self, motor: MotorId, row: &[f64; 7]) -> Result<()> {
         let slot = motor.index().min(3);
         if let Some(last) = self.last_motor.get_mut(slot) {
+            let before = *last;
             Self::check_time(|| format!("motor {motor}"), last, row[0])?;
+            if self.setup.kind == ScenarioKind::MotorBench && before.is_finite() {
+                self.main_dt = row[0] - before;
+            }
         }
         let Some(input) = self.inputs.get_mut(slot) else {
             return Ok(());
@@ -127,9 +138,20 @@ impl StreamDiagnosis {
         self.run.take_changes()
     }
 
-    /// Every event so far, sorted by `detected_at` (open ones with `cleared_at = null`).
+    /// Every event so far, sorted by `detected_at` (open ones with `cleared_at = null`), each
+    /// with its DTC status as if the stream ended after its last sample (one operation cycle).
     pub fn events(&self) -> Vec<Event> {
-        DiagnosisFile::new(&self.name, 0.0, self.run.events()).events
+        let last = match self.setup.kind {
+            ScenarioKind::MotorBench => self.last_motor.iter().copied().fold(f64::NAN, f64::max),
+            _ => self.last_vehicle,
+        };
+        let duration = if last.is_finite() {
+            last + self.main_dt
+        } else {
+            0.0
+        };
+        let (events, _) = self.run.events_with_memory(&[], duration);
+        DiagnosisFile::new(&self.name, 0.0, events).events
     }
 
     /// The session (its residual rows: [`DiagnosisRun::high_row`], [`DiagnosisRun::low_rows`]).
