@@ -326,17 +326,20 @@ impl HighLevelDiagnoser {
         // after): an accelerometer fault corrupts eq. (13)'s numerator.
         self.residuals.hold_kx(self.out.over & bit(6) != 0);
         // Learning stops while a fault may be in the data: an event is open, here or in a
-        // motor's low level (a wrong current sensor is a wrong drive torque in eq. (13)). A
-        // fault's residual dips under its threshold between confirmation and clearing, and
-        // what is learnt then alarms for seconds after the fault ended. The rolling radii and
-        // the calibrated k_x also hold while any residual is over threshold; the fast
-        // estimates freeze unless the four wheels are alike, a road or load change that they
-        // are there to follow ([`mass::common_mode`]).
-        let event_open = self.external_hold || self.events.active().next().is_some();
+        // motor's low level. A fault's residual dips under its threshold between confirmation
+        // and clearing, and what is learnt then alarms for seconds after the fault ended. The
+        // rolling radii and the calibrated k_x also hold while any residual is over threshold;
+        // the offsets and the mass freeze unless the four wheels are alike, a road or load
+        // change that they are there to follow ([`mass::common_mode`]); the online k_x freezes
+        // for a motor sensor's fault only (a wrong current is a wrong drive torque in eq. 13).
+        let high_open = self.events.active().next().is_some();
+        let event_open = self.external_hold || high_open;
         let (over, r, th) = (self.out.over, &self.out.values.r, &self.out.thresholds);
+        let alike = mass::common_mode(over, r, th);
         self.residuals.hold_radius(over != 0 || event_open);
         self.residuals.freeze_learning(
-            event_open && !mass::common_mode(over, r, th),
+            event_open && !alike,
+            self.external_hold && !alike,
             over == 0 && !event_open,
         );
         self.residuals.hold_mass(over, r, th);

@@ -280,9 +280,11 @@ pub struct ResidualGenerator {
     last_r6: f64,
     /// The hold of the online `k_x` (see [`ResidualGenerator::hold_kx`]).
     kx_hold: Hold,
-    /// Freeze of the online `k_x` and the offsets ([`Self::freeze_learning`]) and its tail.
+    /// Freeze of the offsets and the mass ([`Self::freeze_learning`]) and its tail.
     learn_hold: Hold,
-    /// [`Self::freeze_learning`] was asked for in the last step.
+    /// Freeze of the online `k_x` ([`Self::freeze_learning`]) and its tail.
+    kx_freeze: Hold,
+    /// The `k_x` freeze was asked for in the last step.
     frozen: bool,
     /// The online `k_x` of the last clean step ([`Self::freeze_learning`]).
     kx_clean: f64,
@@ -316,6 +318,7 @@ impl ResidualGenerator {
             last_r6: 0.0,
             kx_hold: Hold::new(holdoff_samples(s.kx.hold_time, dt)),
             learn_hold: Hold::new(holdoff_samples(s.radius.hold_time, dt)),
+            kx_freeze: Hold::new(holdoff_samples(s.radius.hold_time, dt)),
             frozen: false,
             kx_clean: p.k_x,
             straight_holdoff: holdoff_samples(s.straight_holdoff, dt),
@@ -350,27 +353,32 @@ impl ResidualGenerator {
         }
     }
 
-    /// Freezes what is learnt fast (the online `k_x`, the yaw-rate and accelerometer offsets,
-    /// the mass) while `freeze` and for the rolling-radius hold time after: a fault is open,
-    /// and a faulty signal (a wrong drive torque in eq. (13), a wrong `a_x`, `v_x` or yaw rate)
-    /// must not be learnt. `clean`: no residual over threshold and no event open in the last
-    /// step. When a freeze begins, the online `k_x`, whose 0.3 s memory the fault reached
-    /// within the debounce, restarts from its value of the last clean step: left alone, a
-    /// `k_x` driven into its clamp stays there through every stretch of coasting after the
-    /// fault (where it is not observable) and alarms r1-r4 seconds later.
+    /// Freezes the yaw-rate and accelerometer offsets and the mass while `freeze` and for the
+    /// rolling-radius hold time after (a fault is open: a wrong `a_x`, `v_x` or yaw rate must
+    /// not be learnt), and the online `k_x` while `freeze_kx` (a motor's current or position
+    /// sensor is faulty: a wrong drive torque in eq. (13)). `clean`: no residual over threshold
+    /// and no event open in the last step. When a `k_x` freeze begins, the online `k_x`, whose
+    /// 0.3 s memory the fault reached within the debounce, restarts from its value of the last
+    /// clean step: left alone, a `k_x` driven into its clamp stays there through every
+    /// stretch of coasting after the fault (where it is not observable) and alarms r1-r4
+    /// seconds later. A high-level event does not freeze `k_x`: a wheel-speed fault reaches the
+    /// other wheels' r1-r4 through it (Table 2), which is what tells it from a torque fault.
     #[inline]
-    pub fn freeze_learning(&mut self, freeze: bool, clean: bool) {
+    pub fn freeze_learning(&mut self, freeze: bool, freeze_kx: bool, clean: bool) {
         if clean {
             self.kx_clean = self.kx.value();
         }
         if freeze {
-            if !self.frozen {
-                self.kx.restart(self.kx_clean);
-            }
             self.learn_hold.start();
             self.mass.hold();
         }
-        self.frozen = freeze;
+        if freeze_kx {
+            if !self.frozen {
+                self.kx.restart(self.kx_clean);
+            }
+            self.kx_freeze.start();
+        }
+        self.frozen = freeze_kx;
     }
 
     /// Holds the online mass fit for the rolling-radius hold time from now when residuals are
@@ -475,9 +483,8 @@ impl ResidualGenerator {
         // The lateral force by the bicycle model (`m ψ̇_est v_x`), not by the a_y sensor, so
         // that an accelerometer fault does not hold k_x.
         let longitudinal = libm::fabs(y) > libm::fabs(mass * self.last_yaw_est * f.vx);
-        let kx_held = self.kx_hold.tick();
-        let kx_inputs =
-            usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && !kx_held && !learning_held;
+        let kx_held = self.kx_hold.tick() | self.kx_freeze.tick();
+        let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && !kx_held;
         let kx = self.kx.update(y, phi, kx_inputs);
         self.kx_cal.update(kx, self.kx.observable());
         let kx_known = self.kx_cal.value();
