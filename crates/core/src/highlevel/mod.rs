@@ -329,17 +329,22 @@ impl HighLevelDiagnoser {
         // motor's low level. A fault's residual dips under its threshold between confirmation
         // and clearing, and what is learnt then alarms for seconds after the fault ended. The
         // rolling radii and the calibrated k_x also hold while any residual is over threshold;
-        // the offsets and the mass freeze unless the four wheels are alike, a road or load
-        // change that they are there to follow ([`mass::common_mode`]); the online k_x freezes
-        // for a motor sensor's fault only (a wrong current is a wrong drive torque in eq. 13).
+        // the offsets freeze unless the four wheels are alike, a road or load change
+        // ([`mass::common_mode`]); the online k_x and the mass freeze for a fault in a drive's
+        // torque path only: a motor sensor's (a wrong current is a wrong drive torque in
+        // eq. 13) or a drive torque event.
         let high_open = self.events.active().next().is_some();
+        let drive_open = self
+            .events
+            .active()
+            .any(|e| matches!(e.fault, HighLevelFault::Target(FaultTarget::MotorTorque(_))));
         let event_open = self.external_hold || high_open;
         let (over, r, th) = (self.out.over, &self.out.values.r, &self.out.thresholds);
         let alike = mass::common_mode(over, r, th);
         self.residuals.hold_radius(over != 0 || event_open);
         self.residuals.freeze_learning(
             event_open && !alike,
-            self.external_hold && !alike,
+            (self.external_hold || drive_open) && !alike,
             over == 0 && !event_open,
         );
         self.residuals.hold_mass(over, r, th);

@@ -353,10 +353,12 @@ impl ResidualGenerator {
         }
     }
 
-    /// Freezes the yaw-rate and accelerometer offsets and the mass while `freeze` and for the
-    /// rolling-radius hold time after (a fault is open: a wrong `a_x`, `v_x` or yaw rate must
-    /// not be learnt), and the online `k_x` while `freeze_kx` (a motor's current or position
-    /// sensor is faulty: a wrong drive torque in eq. (13)). `clean`: no residual over threshold
+    /// Freezes the yaw-rate and accelerometer offsets while `freeze` and for the rolling-radius
+    /// hold time after (a fault is open: a wrong `a_x`, `v_x` or yaw rate must not be learnt),
+    /// and the online `k_x` and the mass while `freeze_kx` (a drive's torque path is faulty:
+    /// its motor sensors or its torque, a wrong drive torque in eqs. (11)-(13); otherwise the
+    /// mass follows its own hold, [`Self::hold_mass`], so that a heavier car whose wheels
+    /// cross the threshold one by one is still learnt). `clean`: no residual over threshold
     /// and no event open in the last step. When a `k_x` freeze begins, the online `k_x`, whose
     /// 0.3 s memory the fault reached within the debounce, restarts from its value of the last
     /// clean step: left alone, a `k_x` driven into its clamp stays there through every
@@ -370,9 +372,9 @@ impl ResidualGenerator {
         }
         if freeze {
             self.learn_hold.start();
-            self.mass.hold();
         }
         if freeze_kx {
+            self.mass.hold();
             if !self.frozen {
                 self.kx.restart(self.kx_clean);
             }
