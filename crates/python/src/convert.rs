@@ -151,7 +151,8 @@ pub fn serde_to_py<'py, T: serde::Serialize>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// An event as the dict of `diagnosis.json` (`candidates` only for `unknown`).
+/// An event as the dict of `diagnosis.json` (`candidates` only for `unknown`; `dem`, the DTC
+/// status extension, when known).
 pub fn event_dict<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("fault", &e.fault)?;
@@ -161,6 +162,9 @@ pub fn event_dict<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict
     d.set_item("residuals", &e.residuals)?;
     if let Some(c) = &e.candidates {
         d.set_item("candidates", c)?;
+    }
+    if let Some(dem) = &e.dem {
+        d.set_item("dem", serde_to_py(py, dem)?)?;
     }
     Ok(d)
 }
