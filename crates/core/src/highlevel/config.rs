@@ -207,6 +207,16 @@ fn residual_index(s: &str) -> Option<usize> {
     (1..=COUNT).contains(&n).then(|| n - 1)
 }
 
+/// `rN.FIELD` or `rA-rB.FIELD`: the residual indices `a..=b` (from 0) and the field.
+fn residual_range(rest: &str) -> Option<((usize, usize), &str)> {
+    let (which, field) = rest.split_once('.')?;
+    let (a, b) = match which.split_once('-') {
+        Some((a, b)) => (residual_index(a)?, residual_index(b)?),
+        None => (residual_index(which)?, residual_index(which)?),
+    };
+    (a <= b).then_some(((a, b), field))
+}
+
 /// A sequential test's drift: within (0, 1) of the threshold.
 fn drift(key: &str, value: f64) -> Result<f64, ConfigError> {
     if value > 0.0 && value < 1.0 {
@@ -273,15 +283,7 @@ impl HighLevelConfig {
     fn set_sequential(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
         let unknown = || ConfigError::unknown(name);
         let rest = name.strip_prefix("sequential.").ok_or_else(unknown)?;
-        let (which, field) = rest.split_once('.').ok_or_else(unknown)?;
-        let (a, b) = match which.split_once('-') {
-            Some((a, b)) => (residual_index(a), residual_index(b)),
-            None => (residual_index(which), residual_index(which)),
-        };
-        let (a, b) = match (a, b) {
-            (Some(a), Some(b)) if a <= b => (a, b),
-            _ => return Err(unknown()),
-        };
+        let ((a, b), field) = residual_range(rest).ok_or_else(unknown)?;
         let (v, target) = match field {
             "h" => (non_negative(name, value)?, &mut self.sequential.h),
             "drift" => (drift(name, value)?, &mut self.sequential.drift),
@@ -297,15 +299,7 @@ impl HighLevelConfig {
     fn set_threshold(&mut self, name: &str, value: f64) -> Result<(), ConfigError> {
         let unknown = || ConfigError::unknown(name);
         let rest = name.strip_prefix("threshold.").ok_or_else(unknown)?;
-        let (which, field) = rest.split_once('.').ok_or_else(unknown)?;
-        let (a, b) = match which.split_once('-') {
-            Some((a, b)) => (residual_index(a), residual_index(b)),
-            None => (residual_index(which), residual_index(which)),
-        };
-        let (a, b) = match (a, b) {
-            (Some(a), Some(b)) if a <= b => (a, b),
-            _ => return Err(unknown()),
-        };
+        let ((a, b), field) = residual_range(rest).ok_or_else(unknown)?;
         let v = non_negative(name, value)?;
         for t in self.thresholds.iter_mut().take(b + 1).skip(a) {
             match field {
@@ -339,6 +333,22 @@ impl HighLevelConfig {
 mod tests {
     use super::*;
     use crate::highlevel::error::ConfigErrorKind;
+
+    #[test]
+    fn sequential_keys_set_ranges_and_refuse_bad_drifts() {
+        let mut c = HighLevelConfig::default();
+        c.set("sequential.r2-r4.h", 0.3).unwrap();
+        c.set("sequential.r9.drift", 0.6).unwrap();
+        assert_eq!(&c.sequential.h[..5], &[0.0, 0.3, 0.3, 0.3, 0.0]);
+        assert_eq!(c.sequential.drift[8], 0.6);
+        assert_eq!(c.sequential.drift[0], 0.5);
+        assert!(c.set("sequential.r1.drift", 1.0).is_err());
+        assert!(c.set("sequential.r13.h", 0.1).is_err());
+        assert!(c.set("sequential.r4-r2.h", 0.1).is_err());
+        assert!(c.set("sequential.r1.x", 0.1).is_err());
+        c.set("sequential.drift", 0.4).unwrap();
+        assert!(c.sequential.drift.iter().all(|d| *d == 0.4));
+    }
 
     #[test]
     fn names_set_the_documented_fields() {
