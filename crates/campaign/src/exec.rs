@@ -412,6 +412,7 @@ mod tests {
             residuals: vec![],
             candidates: None,
             dem: None,
+            plausibility: None,
         }
     }
 

@@ -593,6 +593,7 @@ mod tests {
             residuals: vec![],
             candidates: None,
             dem: None,
+            plausibility: None,
         }
     }
 

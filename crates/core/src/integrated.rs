@@ -151,6 +151,7 @@ fn target(e: &Event<FaultTarget>, tolerable: bool) -> DiagnosedEvent {
         cleared_at: e.cleared_at,
         residuals: e.residuals,
         candidates: e.candidates,
+        plausibility: e.plausibility,
     }
 }
 

@@ -17,6 +17,8 @@
 //!   first-order filters, angle wrapping;
 //! - [`vehicle`], [`motor`]: the diagnoser's models of the car (eqs. 1-9) and of an IPMSM
 //!   (eqs. 30-41);
+//! - [`plausibility`]: range, rate and flatline checks of every sensor channel in front of the
+//!   residuals; what they find becomes its sensor's event through the same debounce;
 //! - [`residual`]: r1-r12 (eqs. 10-29) and what they learn (k_x, offsets, radii, mass);
 //! - [`threshold`]: the adaptive thresholds (section 2.7) and their generalised drivers;
 //! - [`sequential`]: the CUSUM on `|r| / th` beside the thresholds;
@@ -41,6 +43,7 @@ pub mod integrated;
 pub mod isolation;
 pub mod lowlevel;
 pub mod motor;
+pub mod plausibility;
 pub mod residual;
 pub mod sequential;
 pub mod threshold;

@@ -694,6 +694,7 @@ fn vehicle_low_inputs(v: &mut VehicleRun, vals: &[f64], t: f64) -> bool {
             cleared_at,
             residuals: masks.get(k).copied().unwrap_or(0),
             candidates: 0,
+            plausibility: 0,
         };
         for k in 0..SLOTS {
             let (p, n) = (prev.get(k).copied(), now.get(k).copied());

@@ -152,7 +152,7 @@ pub fn serde_to_py<'py, T: serde::Serialize>(
 }
 
 /// An event as the dict of `diagnosis.json` (`candidates` only for `unknown`; `dem`, the DTC
-/// status extension, when known).
+/// status extension, when known; `plausibility`, the checks that raised it, if any).
 pub fn event_dict<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("fault", &e.fault)?;
@@ -165,6 +165,9 @@ pub fn event_dict<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict
     }
     if let Some(dem) = &e.dem {
         d.set_item("dem", serde_to_py(py, dem)?)?;
+    }
+    if let Some(p) = &e.plausibility {
+        d.set_item("plausibility", p)?;
     }
     Ok(d)
 }

@@ -725,6 +725,11 @@ impl DiagnosisRun {
             residuals,
             candidates,
             dem: None,
+            plausibility: (e.plausibility != 0).then(|| {
+                wheeldiag_core::plausibility::check_names(e.plausibility)
+                    .map(str::to_string)
+                    .collect()
+            }),
         }
     }
 }
@@ -737,5 +742,6 @@ fn lift(e: &wheeldiag_core::isolation::Event<FaultTarget>) -> DiagnosedEvent {
         cleared_at: e.cleared_at,
         residuals: e.residuals,
         candidates: e.candidates,
+        plausibility: e.plausibility,
     }
 }

@@ -117,6 +117,10 @@ pub struct Event {
     /// a campaign's `runs.jsonl`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dem: Option<EventDem>,
+    /// The plausibility checks that raised the event (an extension: `range`, `rate`,
+    /// `flatline`, `missing`; absent for an event of the residuals alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plausibility: Option<Vec<String>>,
 }
 
 impl DiagnosisFile {
@@ -161,6 +165,7 @@ mod tests {
                 residuals: vec!["r4".into(), "r12".into()],
                 candidates: None,
                 dem: None,
+                plausibility: None,
             }],
         );
         let v: serde_json::Value = serde_json::from_str(&f.to_json().unwrap()).unwrap();
@@ -184,6 +189,7 @@ mod tests {
             residuals: vec![],
             candidates: None,
             dem: None,
+            plausibility: None,
         };
         let f = DiagnosisFile::new("x", 1.0, vec![e(0.5), e(0.2)]);
         assert_eq!(f.events[0].detected_at, 0.2);

@@ -198,6 +198,7 @@ mod tests {
             residuals: vec![],
             candidates: None,
             dem: None,
+            plausibility: None,
         }
     }
 

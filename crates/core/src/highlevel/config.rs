@@ -9,6 +9,7 @@
 //! | `filter.lateral_tc` | low-pass of r5, r7 | s | 0.05 | max 0.15 (r5), 0.4 (r7) of threshold over the suite |
 //! | `filter.gps_tc` | low-pass of r8 | s | 0.2 | max 0.45 of threshold |
 //! | `filter.spike_median` | median-of-three spike filter on every channel | switch | 1 | |
+//! | `plausibility` | range, rate and flatline checks of the vehicle channels in front of the residuals (`crate::plausibility::vehicle`) | switch | 1 | an implausible channel is read as missing and reported as its sensor's fault, with the checks in the event |
 //! | `gps.stale_time` | unchanged GPS value releases the held `v_x` of r8 after | s | 0.25 | 2.5 fix periods |
 //! | `gate.speed` | speed gate of the bicycle residuals r5-r7 | m/s | 1.5 | eq. 20 is singular at rest |
 //! | `gate.slip_speed` | speed gate of r1-r4, r9-r12, `k_x`; slip divisor floor | m/s | 3.0 | below ~10 km/h a 0.1 % slip is below one LSB of `v_x` per m/s; the standstill start showed errors of 5× threshold at 1.5 m/s |
@@ -86,6 +87,8 @@ pub struct HighLevelConfig {
     pub recovery_time: f64,
     /// `filter.spike_median`.
     pub spike_median: bool,
+    /// `plausibility`: the vehicle channels' plausibility checks ([`crate::plausibility`]).
+    pub plausibility: bool,
     /// `threshold.fixed_mode`.
     pub fixed_thresholds: bool,
     /// `threshold.t_hp` (T2), s.
@@ -173,6 +176,7 @@ impl Default for HighLevelConfig {
             },
             recovery_time: 1.0,
             spike_median: true,
+            plausibility: true,
             fixed_thresholds: false,
             threshold_t_hp: 0.1,
             threshold_t_lp: 0.3,
@@ -242,6 +246,7 @@ impl HighLevelConfig {
             "gate.speed" => r.speed_gate = positive(name, value)?,
             "gate.slip_speed" => r.slip_gate = positive(name, value)?,
             "filter.spike_median" => self.spike_median = switch(name, value)?,
+            "plausibility" => self.plausibility = switch(name, value)?,
             "gate.recovery_time" => self.recovery_time = non_negative(name, value)?,
             "yaw.offset_tc" => r.yaw_offset.tc = non_negative(name, value)?,
             "yaw.offset_max" => r.yaw_offset.max = non_negative(name, value)?,

@@ -40,6 +40,8 @@ use crate::isolation::debounce::{
 };
 use crate::isolation::matching::{Isolation, isolate};
 use crate::isolation::matrix::{COLUMNS, SignatureMatrix, TABLE2};
+use crate::plausibility::MISSING;
+use crate::plausibility::vehicle::{SENSORS, VehicleLimits, VehiclePlausibility};
 use crate::residual::inputs::InputConditioner;
 use crate::residual::{COUNT, ResidualGenerator, ResidualValues, bit, excitation, mass};
 use crate::sample::VehicleSample;
@@ -125,6 +127,10 @@ pub struct HighLevelDiagnoser {
     missing_run: [u16; crate::residual::inputs::CHANNELS],
     /// [`LOST_SIGNAL_TIME`] in samples.
     lost_after: u16,
+    /// The plausibility checks in front of the residuals (`None`: switched off).
+    plausibility: Option<VehiclePlausibility>,
+    /// The plausibility checks of each slot's channels in this step ([`crate::plausibility`]).
+    slot_checks: [u8; SLOTS],
     /// Another part of the diagnoser has a fault open ([`HighLevelDiagnoser::hold_learning`]).
     external_hold: bool,
     out: HighLevelOutput,
@@ -226,6 +232,10 @@ impl HighLevelDiagnoser {
                     1
                 }
             },
+            plausibility: config
+                .plausibility
+                .then(|| VehiclePlausibility::new(VehicleLimits::of(&model, dt))),
+            slot_checks: [0; SLOTS],
             external_hold: false,
             out: HighLevelOutput {
                 t: 0.0,
@@ -320,6 +330,17 @@ impl HighLevelDiagnoser {
                 ..*s
             };
             &held
+        };
+        // The plausibility checks: an implausible channel is missing from here on, and its
+        // sensor's slot gets PreFailed below.
+        let checked;
+        let (s, implausible, checks) = match self.plausibility.as_mut() {
+            Some(p) => {
+                let v = p.check(s);
+                checked = v.sample;
+                (&checked, v.implausible, v.checks)
+            }
+            None => (s, 0, [0; SENSORS]),
         };
         let x = self.inputs.condition(s);
         // The online k_x is held while r6 fired in the last step (and for the hold time
@@ -444,10 +465,27 @@ impl HighLevelDiagnoser {
         } else if self.missing_run.iter().any(|r| *r != 0) {
             self.missing_run = [0; crate::residual::inputs::CHANNELS];
         }
-        let chosen = if lost == 0 {
+        // A masked channel is implausible, not lost.
+        let lost = lost & !implausible;
+        let chosen = if lost | implausible == 0 {
+            if self.slot_checks != [0; SLOTS] {
+                self.slot_checks = [0; SLOTS];
+            }
             chosen
         } else {
-            chosen | lost_signal_slots(lost)
+            self.slot_checks = [0; SLOTS];
+            for (bit, c) in checks.iter().enumerate() {
+                let missing = if lost & (1 << bit) != 0 { MISSING } else { 0 };
+                let column = LOST_SIGNAL_TARGET
+                    .get(bit)
+                    .copied()
+                    .flatten()
+                    .and_then(|t| TABLE2.column_of(t));
+                if let Some(slot) = column.and_then(|c| self.slot_checks.get_mut(c)) {
+                    *slot |= c | missing;
+                }
+            }
+            chosen | lost_signal_slots(lost | implausible)
         };
         for (c, seen) in self.seen.iter_mut().enumerate() {
             let bit = 1u16 << c;
@@ -476,6 +514,7 @@ impl HighLevelDiagnoser {
             residuals: u32::from(over),
             candidates: 0,
             tolerable: false,
+            plausibility: 0,
         };
         while work != 0 {
             let c = work.trailing_zeros() as usize;
@@ -498,6 +537,7 @@ impl HighLevelDiagnoser {
                     Report::PrePassed
                 }
             };
+            ctx.plausibility = self.slot_checks.get(c).copied().unwrap_or(0);
             if let Some(ch) = self.events.report(c, report, &ctx) {
                 self.failed ^= bit;
                 out.changes.push(ch);

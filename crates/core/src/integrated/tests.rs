@@ -18,6 +18,7 @@ fn h_event(t: f64) -> Event<HighLevelFault> {
         cleared_at: None,
         residuals: 0b1_0000_0001,
         candidates: 0,
+        plausibility: 0,
     }
 }
 

@@ -202,6 +202,9 @@ pub struct Event<F> {
     pub residuals: u32,
     /// For an unknown fault: the candidate columns at `detected_at` (the producer's layout).
     pub candidates: u32,
+    /// The plausibility checks that failed at `detected_at` ([`crate::plausibility`] bits;
+    /// 0: the residuals alone).
+    pub plausibility: u8,
 }
 
 /// When an event detected at `detected_at` clears at sample time `t`: `t`, or `detected_at`
@@ -232,6 +235,8 @@ pub struct EventContext {
     pub candidates: u32,
     /// Table 6 tolerability.
     pub tolerable: bool,
+    /// The plausibility checks failed ([`crate::plausibility`] bits).
+    pub plausibility: u8,
 }
 
 /// A fixed-capacity list of the event changes of one step (each slot changes at most once per
@@ -328,6 +333,7 @@ impl<F: Copy, const N: usize> EventManager<F, N> {
                     cleared_at: None,
                     residuals: ctx.residuals,
                     candidates: ctx.candidates,
+                    plausibility: ctx.plausibility,
                 };
                 *active = Some(e);
                 Some(EventChange::Began(e))
@@ -387,6 +393,7 @@ mod tests {
             residuals: 0b1001,
             candidates: 0,
             tolerable: false,
+            plausibility: 0,
         }
     }
 

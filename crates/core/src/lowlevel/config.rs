@@ -5,6 +5,7 @@
 //! | --- | --- | --- | --- |
 //! | `lowlevel.sequential.phase_drift`, `lowlevel.sequential.position_drift` (`lowlevel.sequential.drift`: all) | drift ν of the CUSUM on envelope / threshold ([`crate::sequential`]) of r13 and r14, and of `|r_θ|` | share of the threshold | 0.5 |
 //! | `lowlevel.sequential.phase_h`, `lowlevel.sequential.position_h` | its decision thresholds for r13 and r14, and for `|r_θ|` | s | 0: off |
+//! | `lowlevel.plausibility` | range, rate and flatline checks of the phase currents, angle and speed in front of the residuals ([`crate::plausibility::motor`]) | switch | 1 |
 //! | `lowlevel.filter.tc` | low-pass of the phase residuals against sensor noise | s | 2e-4 |
 //! | `lowlevel.envelope.tc` | decay of the residual envelope and of the threshold's hold | s | 0.03 |
 //! | `lowlevel.observer.correction_tc` | output injection of the model current (0: off) | s | 0 |
@@ -105,6 +106,10 @@ pub struct LowLevelConfig {
     pub c_phi_learned: f64,
     /// `lowlevel.threshold.fixed_mode`.
     pub fixed_threshold: bool,
+    /// The plausibility checks of the phase currents and the position channels
+    /// ([`crate::plausibility::motor`]) in front of the residuals; `lowlevel.plausibility`, a
+    /// switch (on by default).
+    pub plausibility: bool,
     /// `lowlevel.threshold.fixed`, fraction of `i_max`.
     pub fixed: f64,
     /// `lowlevel.threshold.c0`, fraction of `i_max`.
@@ -155,6 +160,7 @@ impl Default for LowLevelConfig {
             dead_time_start_tc: 0.002,
             c_phi_learned: 0.015,
             fixed_threshold: false,
+            plausibility: true,
             fixed: 0.1,
             c0: 0.01,
             c_r: 0.2,
@@ -264,6 +270,7 @@ impl LowLevelConfig {
             "threshold.c_phi_learned" => self.c_phi_learned = nonneg(value)?,
             "threshold.c_r_learned" => self.c_r_learned = nonneg(value)?,
             "threshold.fixed_mode" => self.fixed_threshold = switch(name, value)?,
+            "plausibility" => self.plausibility = switch(name, value)?,
             "threshold.fixed" => self.fixed = pos(value)?,
             "threshold.c0" => self.c0 = nonneg(value)?,
             "threshold.c_r" => self.c_r = nonneg(value)?,

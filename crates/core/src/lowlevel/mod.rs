@@ -62,6 +62,8 @@ use crate::isolation::debounce::{
 use crate::math::angle::wrap_2pi;
 use crate::math::park::Dq;
 use crate::motor::MotorModel;
+use crate::plausibility::motor::{MotorLimits, MotorPlausibility};
+use crate::plausibility::{MISSING, RANGE};
 use crate::sample::{MotorSample, bounded};
 use crate::sequential::{self, Cusum};
 use position::{PositionResidual, PositionThreshold};
@@ -186,6 +188,8 @@ pub struct LowLevelDiagnoser {
     missing_run: [u32; SLOTS],
     /// [`LOST_SIGNAL_TIME`] in samples.
     lost_after: u32,
+    /// The plausibility checks in front of the residuals (`None`: switched off).
+    plausibility: Option<MotorPlausibility>,
     events: EventManager<FaultTarget, SLOTS>,
     /// The choice ([`Self::choose`], [`NO_SLOT`] for none) whose reports would change no
     /// debounce state: every slot passed and (if a slot) that one failed at its threshold.
@@ -270,6 +274,9 @@ impl LowLevelDiagnoser {
                     1
                 }
             },
+            plausibility: config
+                .plausibility
+                .then(|| MotorPlausibility::new(MotorLimits::of(&model, dt))),
             events: EventManager::new(
                 params,
                 [
@@ -344,6 +351,7 @@ impl LowLevelDiagnoser {
     pub fn step(&mut self, s: &MotorSample) -> &LowLevelOutput {
         // A value beyond any sensor's range is missing (`sample::bounded`); a time that is not
         // a number is the last one (events carry finite times).
+        let raw = s;
         let s = &MotorSample {
             t: if s.t.is_finite() { s.t } else { self.out.t },
             ia: bounded(s.ia),
@@ -357,6 +365,28 @@ impl LowLevelDiagnoser {
             vd: bounded(s.vd),
             vq: bounded(s.vq),
         };
+        // The plausibility checks: an implausible channel is missing from here on, and its
+        // slot gets PreFailed below. A value that `bounded` dropped is out of range too.
+        let (verdict, s) = match self.plausibility.as_mut() {
+            Some(p) => {
+                let mut v = p.check(s);
+                let beyond = [
+                    raw.ia.is_finite() && !s.ia.is_finite(),
+                    raw.ib.is_finite() && !s.ib.is_finite(),
+                    (raw.theta.is_finite() && !s.theta.is_finite())
+                        || (raw.omega_r.is_finite() && !s.omega_r.is_finite()),
+                ];
+                for (slot, b) in beyond.iter().enumerate() {
+                    if *b {
+                        v.checks[slot] |= RANGE;
+                        v.implausible |= 1 << slot;
+                    }
+                }
+                ((v.implausible, v.checks), v.sample)
+            }
+            None => ((0u8, [0u8; SLOTS]), *s),
+        };
+        let s = &s;
         // One test for the usual sample (every channel finite).
         let all_finite = ((nan_unless_finite(s.ia) + nan_unless_finite(s.ib))
             + (nan_unless_finite(s.theta) + nan_unless_finite(s.omega_r))
@@ -511,8 +541,16 @@ impl LowLevelDiagnoser {
         }
         out.flags = flags;
         out.changes.clear();
-        if lost != 0 {
-            self.report_lost(lost, s.t);
+        let (implausible, mut checks) = verdict;
+        // A masked channel is implausible, not lost.
+        let lost = lost & !implausible;
+        if lost | implausible != 0 {
+            for (slot, c) in checks.iter_mut().enumerate() {
+                if lost & (1 << slot) != 0 {
+                    *c |= MISSING;
+                }
+            }
+            self.report_lost(lost | implausible, &checks, s.t);
             return &self.out;
         }
         // Not evaluable: every slot's counter holds, nothing to report. A choice whose
@@ -553,19 +591,22 @@ impl LowLevelDiagnoser {
         chosen
     }
 
-    /// A lost signal: PreFailed for the slots in `lost`, the others hold. The event names no
-    /// residual: none is over its threshold (none is evaluable without the signal).
-    fn report_lost(&mut self, lost: u8, t: f64) {
-        let ctx = EventContext {
+    /// A lost or implausible signal: PreFailed for the slots in `lost`, the others hold. The
+    /// event names no residual (none is evaluable without the signal) and the `checks` of its
+    /// slot ([`crate::plausibility`] bits).
+    fn report_lost(&mut self, lost: u8, checks: &[u8; SLOTS], t: f64) {
+        let mut ctx = EventContext {
             t,
             residuals: 0,
             candidates: 0,
             tolerable: self.tolerable,
+            plausibility: 0,
         };
-        for slot in 0..SLOTS {
+        for (slot, c) in checks.iter().enumerate() {
             if lost & (1 << slot) == 0 {
                 continue;
             }
+            ctx.plausibility = *c;
             if let Some(c) = self.events.report(slot, Report::PreFailed, &ctx) {
                 self.failed ^= 1 << slot;
                 self.out.changes.push(c);
@@ -589,6 +630,7 @@ impl LowLevelDiagnoser {
             residuals,
             candidates: 0,
             tolerable: self.tolerable,
+            plausibility: 0,
         };
         for slot in 0..SLOTS {
             let report = if chosen == Some(slot) {

@@ -584,6 +584,7 @@ mod tests {
             cleared_at: None,
             residuals: 0b1000_0000_1000,
             candidates: 0,
+            plausibility: 0,
         }
     }
 

@@ -133,6 +133,7 @@ fn lift(
         cleared_at: e.cleared_at,
         residuals: e.residuals,
         candidates: e.candidates,
+        plausibility: e.plausibility,
     }
 }
 

@@ -1,0 +1,149 @@
+//! The plausibility layer in front of the residuals, as a production controller's signal
+//! qualification has it: per channel a **range** limit, a **rate** limit (the largest change
+//! one sample can show) and, for channels that must move, a **flatline** check (the value
+//! repeats exactly while another signal shows that it cannot). Limits come from the
+//! diagnoser's model presets and the physical reason for each is in [`vehicle`] and
+//! [`motor`].
+//!
+//! A channel that fails a check is *implausible* for that sample. Out of range or flat, the
+//! diagnoser reads it as missing (the residuals hold it, as they hold a dropout); a jump is not
+//! masked (the spike filter keeps single spikes out of the residuals, and a masked channel
+//! stays unusable for the recovery time after it). Either way its sensor's debounce slot gets
+//! PreFailed through the same counter-based debounce as the residuals' decisions
+//! ([`crate::isolation::debounce`]), so an implausible signal that persists for
+//! `debounce.fail_time` becomes an event of that sensor; a single spike never does. A rate
+//! violation keeps the channel implausible for a hold time (`RATE_HOLD` of each level), so a
+//! signal whose noise keeps jumping further than physics allows (a noise fault) stays
+//! implausible, while one jump (an offset's onset) is a short gap.
+//!
+//! The event records which checks set it ([`crate::isolation::Event::plausibility`], bits
+//! below; `diagnosis.json`'s `plausibility`, docs/extensions/diagnosis-output.md), with
+//! [`MISSING`] for a lost signal (the levels' `LOST_SIGNAL_TIME`).
+//!
+//! - [`flatline`]: the one-channel stuck detector with its witness signal;
+//! - [`vehicle`]: the vehicle channels' limits and checks (high level);
+//! - [`motor`]: a drive's current and position channels' limits and checks (low level).
+
+pub mod flatline;
+pub mod motor;
+pub mod vehicle;
+
+/// Check bit: the value lies outside the channel's range.
+pub const RANGE: u8 = 1;
+/// Check bit: the value changed further in one sample than the channel's rate limit allows.
+pub const RATE: u8 = 2;
+/// Check bit: the value repeated exactly while a witness signal showed it must move.
+pub const FLATLINE: u8 = 4;
+/// Check bit: a delivered signal stayed missing for the level's lost-signal time.
+pub const MISSING: u8 = 8;
+
+/// The names of the check bits (`diagnosis.json`), in bit order.
+pub const CHECK_NAMES: [&str; 4] = ["range", "rate", "flatline", "missing"];
+
+/// The names of the checks in `bits`, in bit order.
+pub fn check_names(bits: u8) -> impl Iterator<Item = &'static str> {
+    CHECK_NAMES
+        .iter()
+        .enumerate()
+        .filter(move |(k, _)| bits & (1 << k) != 0)
+        .map(|(_, n)| *n)
+}
+
+/// Range and rate limits of one channel, in the channel's SI unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChannelLimits {
+    /// Smallest plausible value.
+    pub min: f64,
+    /// Largest plausible value.
+    pub max: f64,
+    /// Largest plausible change between two samples (the physical rate limit times the sample
+    /// period, plus what noise and quantisation add).
+    pub max_step: f64,
+}
+
+impl ChannelLimits {
+    /// The checks `x` fails after the sample `prev`: [`RANGE`], [`RATE`] (judged only when
+    /// `prev` is finite). A missing `x` fails none (missing is its own state).
+    #[inline]
+    pub fn judge(&self, x: f64, prev: f64) -> u8 {
+        if !x.is_finite() {
+            return 0;
+        }
+        let mut bits = 0;
+        if !(self.min..=self.max).contains(&x) {
+            bits |= RANGE;
+        }
+        if prev.is_finite() && libm::fabs(x - prev) > self.max_step {
+            bits |= RATE;
+        }
+        bits
+    }
+}
+
+/// One channel's rate hold: implausible for `hold` s after its last rate violation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct RateHold {
+    until: f64,
+}
+
+impl RateHold {
+    pub(crate) const fn new() -> Self {
+        RateHold {
+            until: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Whether the channel is held implausible at `t` after a violation now (`violated`).
+    #[inline]
+    pub(crate) fn update(&mut self, violated: bool, t: f64, hold: f64) -> bool {
+        if violated {
+            self.until = t + hold;
+            return true;
+        }
+        // A clock that went back by more than the hold ends it.
+        if t < self.until - hold {
+            self.until = f64::NEG_INFINITY;
+        }
+        t < self.until
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_value_outside_the_range_or_a_jump_fails_and_missing_fails_nothing() {
+        let l = ChannelLimits {
+            min: -1.0,
+            max: 1.0,
+            max_step: 0.1,
+        };
+        assert_eq!(l.judge(0.5, 0.45), 0);
+        assert_eq!(l.judge(1.5, 1.45), RANGE);
+        assert_eq!(l.judge(0.5, 0.0), RATE);
+        assert_eq!(l.judge(0.5, f64::NAN), 0, "no previous sample, no rate");
+        assert_eq!(
+            l.judge(0.5, f64::INFINITY),
+            0,
+            "after a missing sample, no rate"
+        );
+        assert_eq!(l.judge(f64::NAN, 0.0), 0);
+        let mut names = check_names(RANGE | FLATLINE);
+        assert_eq!(
+            (names.next(), names.next(), names.next()),
+            (Some("range"), Some("flatline"), None)
+        );
+    }
+
+    #[test]
+    fn a_rate_violation_holds_the_channel_for_the_hold_time() {
+        let mut h = RateHold::new();
+        assert!(!h.update(false, 0.0, 0.05));
+        assert!(h.update(true, 1.0, 0.05));
+        assert!(h.update(false, 1.04, 0.05));
+        assert!(!h.update(false, 1.06, 0.05));
+        assert!(h.update(true, 2.0, 0.05));
+        assert!(!h.update(false, 0.0, 0.05), "clock back: the hold ends");
+    }
+}

@@ -1,0 +1,313 @@
+//! Plausibility of a drive's sensor channels (low level, [`crate::plausibility`]). Limits from
+//! the motor preset ([`MotorModel`]: `i_max`, `v_dc`, `ld`, `lq`, `phi_m`, `np`); `dt` is the
+//! motor sample period (s):
+//!
+//! | channel | slot | range | largest step per sample | flatline witness (moved by) |
+//! | --- | --- | --- | --- | --- |
+//! | `ia`, `ib` | current_a, current_b | ±2.5 `i_max` (a current sensor's span is 1.5-2 times the rating) | 3 `v_dc` / min(`ld`, `lq`) · dt + 0.05 `i_max` | the other phase's current (0.1 `i_max`) and the angle turned (1 rad) |
+//! | `theta` | position | −2π..4π (an angle is read modulo 2π: only values no encoder gives) | none | the electrical angle turned, ∫ `np` ω_r dt (1 rad) |
+//! | `omega_r` | position | ±4 `v_dc` / (`np` `phi_m`): four times the speed whose back-EMF is the bus voltage | none | none (a speed estimate may be held between its updates) |
+//!
+//! The current step: a phase current changes at most at `(v − e) / L`, and neither the applied
+//! voltage nor the back-EMF a controlled drive sustains exceeds `v_dc` by much; three times
+//! `v_dc` over the smaller inductance leaves room for both, and 5 % of the rating for noise and
+//! the sensor's quantisation. A flatline needs [`FLAT_TIME`] of exact repetition: a phase
+//! current that repeats while the other phase's swings by a tenth of the rating *and* the rotor
+//! turned by a radian (at standstill a step of the current vector may leave one phase where it
+//! was), an angle that repeats while the rotor turned by a radian.
+
+use super::flatline::Flatline;
+use super::{ChannelLimits, FLATLINE, RATE, RateHold};
+use crate::motor::MotorModel;
+use crate::sample::MotorSample;
+
+/// How long a motor channel must repeat exactly before it can be flat, s (40 samples at
+/// 20 kHz).
+pub const FLAT_TIME: f64 = 0.002;
+
+/// How long a rate violation keeps a motor channel implausible, s (50 samples at 20 kHz).
+pub const RATE_HOLD: f64 = 0.0025;
+
+/// Channels judged: `ia`, `ib`, `theta`, `omega_r`.
+pub const CHANNELS: usize = 4;
+
+/// The low-level slot of each channel (current_a, current_b, position).
+pub const SLOT_OF: [usize; CHANNELS] = [0, 1, 2, 2];
+
+/// The limits of a drive's channels (`ia`, `ib`, `theta`, `omega_r`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorLimits {
+    /// Range and step limits per channel.
+    pub channels: [ChannelLimits; CHANNELS],
+    /// How far a phase current's witness (the other phase) must move, A.
+    pub current_move: f64,
+    /// How far the angle's witness (the angle turned) must move, rad.
+    pub angle_move: f64,
+    /// Pole pairs.
+    pub np: f64,
+    /// Sample period, s.
+    pub dt: f64,
+}
+
+impl MotorLimits {
+    /// The limits of the module table for the model `m` at sample period `dt` (s).
+    pub fn of(m: &MotorModel, dt: f64) -> Self {
+        let dt = if dt.is_finite() && dt > 0.0 { dt } else { 5e-5 };
+        let l_min = if m.ld < m.lq { m.ld } else { m.lq };
+        let step = 3.0 * m.v_dc / l_min * dt + 0.05 * m.i_max;
+        let current = ChannelLimits {
+            min: -2.5 * m.i_max,
+            max: 2.5 * m.i_max,
+            max_step: if step.is_finite() {
+                step
+            } else {
+                f64::INFINITY
+            },
+        };
+        let tau = core::f64::consts::TAU;
+        let omega_max = 4.0 * m.v_dc / (m.np * m.phi_m);
+        let omega_max = if omega_max.is_finite() && omega_max > 0.0 {
+            omega_max
+        } else {
+            f64::INFINITY
+        };
+        MotorLimits {
+            channels: [
+                current,
+                current,
+                ChannelLimits {
+                    min: -tau,
+                    max: 2.0 * tau,
+                    max_step: f64::INFINITY,
+                },
+                ChannelLimits {
+                    min: -omega_max,
+                    max: omega_max,
+                    max_step: f64::INFINITY,
+                },
+            ],
+            current_move: 0.1 * m.i_max,
+            angle_move: 1.0,
+            np: m.np,
+            dt,
+        }
+    }
+}
+
+/// What the checks found in one motor sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorVerdict {
+    /// The sample with every channel out of range or flat missing (`NaN`).
+    pub sample: MotorSample,
+    /// Implausible slots (bit k = slot k: current_a, current_b, position).
+    pub implausible: u8,
+    /// The checks each slot failed.
+    pub checks: [u8; 3],
+}
+
+/// The plausibility checks of one drive's channels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorPlausibility {
+    limits: MotorLimits,
+    prev: [f64; CHANNELS],
+    rate: [RateHold; CHANNELS],
+    /// Flatlines of `ia`, `ib` against the other phase, of `theta`, and of `ia`, `ib` against
+    /// the angle turned.
+    flat: [Flatline; 5],
+    /// Electrical angle turned since the start, rad (the angle's witness).
+    turned: f64,
+}
+
+impl MotorPlausibility {
+    /// Checks with the limits `limits`.
+    pub fn new(limits: MotorLimits) -> Self {
+        MotorPlausibility {
+            limits,
+            prev: [f64::NAN; CHANNELS],
+            rate: [RateHold::new(); CHANNELS],
+            flat: [Flatline::new(); 5],
+            turned: 0.0,
+        }
+    }
+
+    /// The limits in force.
+    pub fn limits(&self) -> &MotorLimits {
+        &self.limits
+    }
+
+    /// Judges one sample (its time finite).
+    #[inline]
+    pub fn check(&mut self, s: &MotorSample) -> MotorVerdict {
+        let l = &self.limits;
+        let x = [s.ia, s.ib, s.theta, s.omega_r];
+        let mut bits = [0u8; CHANNELS];
+        for (k, b) in bits.iter_mut().enumerate() {
+            let found = l.channels[k].judge(x[k], self.prev[k]);
+            let rate = self.rate[k].update(found & RATE != 0, s.t, RATE_HOLD);
+            *b = (found & !RATE) | if rate { RATE } else { 0 };
+            // After a missing sample the next is not judged for its rate (a gap's jump).
+            self.prev[k] = x[k];
+        }
+        if s.omega_r.is_finite() {
+            self.turned += libm::fabs(l.np * s.omega_r) * l.dt;
+        }
+        let t = s.t;
+        // A phase current must move when current flows (the other phase moved) and the rotor
+        // turned: at standstill a current step may leave one phase where it was.
+        let (turned, cm, am) = (self.turned, l.current_move, l.angle_move);
+        let f = &mut self.flat;
+        if f[0].update(t, s.ia, s.ib, FLAT_TIME, cm) & f[3].update(t, s.ia, turned, FLAT_TIME, am) {
+            bits[0] |= FLATLINE;
+        }
+        if f[1].update(t, s.ib, s.ia, FLAT_TIME, cm) & f[4].update(t, s.ib, turned, FLAT_TIME, am) {
+            bits[1] |= FLATLINE;
+        }
+        if f[2].update(t, s.theta, turned, FLAT_TIME, am) {
+            bits[2] |= FLATLINE;
+        }
+        let mut checks = [0u8; 3];
+        let mut implausible = 0u8;
+        for (k, b) in bits.iter().enumerate() {
+            if *b != 0 {
+                let slot = SLOT_OF[k];
+                checks[slot] |= b;
+                implausible |= 1 << slot;
+            }
+        }
+        // A wrong value is masked; a jump is not (a masked channel restarts the model and
+        // leaves the residuals unevaluable for `lowlevel.gate.recovery_time`).
+        let wrong = |b: u8| b & !RATE != 0;
+        let mut out = *s;
+        if wrong(bits[0]) {
+            out.ia = f64::NAN;
+        }
+        if wrong(bits[1]) {
+            out.ib = f64::NAN;
+        }
+        if wrong(bits[2]) || wrong(bits[3]) {
+            out.theta = f64::NAN;
+            out.omega_r = f64::NAN;
+        }
+        MotorVerdict {
+            sample: out,
+            implausible,
+            checks,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The seed paper's Table 4 motor (AC6).
+    fn table4() -> MotorModel {
+        MotorModel {
+            r: 8.296e-3,
+            ld: 0.174e-3,
+            lq: 0.293e-3,
+            phi_m: 71.115e-3,
+            np: 4.0,
+            i_max: 500.0,
+            dead_time_voltage: 0.0,
+            dead_time_band: 5.0,
+            v_dc: 288.0,
+            dead_time_declared: true,
+        }
+    }
+
+    const DT: f64 = 5e-5;
+
+    /// A drive at 100 A peak and an electrical speed of 300 rad/s, with a little dither.
+    fn sample(k: usize) -> MotorSample {
+        let t = k as f64 * DT;
+        let m = table4();
+        let th = libm::fmod(300.0 * t, core::f64::consts::TAU);
+        let dither = 0.01 * ((k * 7 % 11) as f64 - 5.0);
+        MotorSample {
+            t,
+            ia: 100.0 * libm::cos(th) + dither,
+            ib: 100.0 * libm::cos(th - 2.0944) - dither,
+            theta: th,
+            omega_r: 300.0 / m.np,
+            vd: -10.0,
+            vq: 50.0,
+        }
+    }
+
+    fn checks() -> MotorPlausibility {
+        MotorPlausibility::new(MotorLimits::of(&table4(), DT))
+    }
+
+    #[test]
+    fn a_healthy_drive_is_plausible_throughout() {
+        let mut p = checks();
+        for k in 0..40_000 {
+            let v = p.check(&sample(k));
+            assert_eq!(v.implausible, 0, "sample {k}: {:?}", v.checks);
+        }
+    }
+
+    #[test]
+    fn a_stuck_phase_current_or_angle_is_flat_in_its_own_slot() {
+        for (slot, name) in [(0usize, "ia"), (2, "theta")] {
+            let mut p = checks();
+            let mut first = None;
+            let mut frozen = sample(10_000);
+            for k in 0..20_000 {
+                let mut s = sample(k);
+                if k >= 10_000 {
+                    match slot {
+                        0 => s.ia = frozen.ia,
+                        _ => s.theta = frozen.theta,
+                    }
+                } else {
+                    frozen = s;
+                }
+                let v = p.check(&s);
+                if v.implausible != 0 {
+                    assert_eq!(v.implausible, 1 << slot, "{name}: only its slot");
+                    assert_eq!(v.checks[slot], FLATLINE);
+                    first.get_or_insert(k);
+                }
+            }
+            let at = first.map_or(f64::NAN, |k| (k - 10_000) as f64 * DT);
+            assert!(
+                (FLAT_TIME..FLAT_TIME + 0.004).contains(&at),
+                "{name} flat after {at} s"
+            );
+        }
+    }
+
+    #[test]
+    fn a_current_spike_is_implausible_for_the_rate_hold_only_and_a_standstill_never_flat() {
+        let mut p = checks();
+        let mut flagged = 0;
+        for k in 0..2000 {
+            let mut s = sample(k);
+            if k == 1000 {
+                s.ib += 3.0 * table4().i_max;
+            }
+            let v = p.check(&s);
+            if v.implausible & 2 != 0 {
+                flagged += 1;
+                assert_ne!(v.checks[1] & RATE, 0);
+            }
+        }
+        assert!((50..=52).contains(&flagged), "{flagged}");
+        // Standstill with a constant current: every channel repeats, nothing turns.
+        let mut p = checks();
+        for k in 0..20_000 {
+            let s = MotorSample {
+                t: k as f64 * DT,
+                ia: 40.0,
+                ib: -20.0,
+                theta: 1.0,
+                omega_r: 0.0,
+                vd: 1.0,
+                vq: 0.5,
+            };
+            assert_eq!(p.check(&s).implausible, 0);
+        }
+    }
+}

@@ -1,0 +1,380 @@
+//! Plausibility of the vehicle channels (high level, [`crate::plausibility`]). Limits, from the
+//! vehicle model preset ([`VehicleModelParams`]: `g`, `r_eff`, the wheelbase, the mass and yaw
+//! inertia) and stated physics; `dt` is the vehicle sample period (s):
+//!
+//! | channel | range | largest step per sample | flatline witness (moved by) |
+//! | --- | --- | --- | --- |
+//! | `ax`, `ay` | ±2 g: no road tyre gives 1.5 g | 1000 m/s³ · dt + 0.3 g | `ax`: wheel speed − `ax`·t (0.2 m/s); `ay`: v² δ / L (0.5 m/s²) |
+//! | `yaw_rate` | ±π rad/s | `YAW_ACC` · dt + 0.05 rad/s | v δ / L (0.05 rad/s) |
+//! | `vx`, `vx_gps` | −20..90 m/s | 15 m/s² · dt + 0.5 m/s | `vx`: the wheels' mean speed (0.5 m/s); GPS: none (held between fixes) |
+//! | `steer` | ±0.8 rad (road-wheel lock is about 0.6) | 1.5 rad/s · dt + 0.02 rad | none: a steering wheel may stay put |
+//! | `omega_W` | (−20..90 m/s) / `r_eff` | 2000 rad/s² · dt + 2 rad/s | the other wheels' mean (2 rad/s), only while \|ω\| > 1 rad/s |
+//!
+//! `YAW_ACC` is twice the yaw acceleration of a full friction couple, `2 μ m g l / I_z` at
+//! μ = 1.2 with `l` the longer axle distance. The wheel step allows a wheel's spin-up or lock
+//! on ice (2000 rad/s² is 2400 N·m on a 1.2 kg·m² wheel) and the speed sensors' pulse jitter;
+//! v in the witnesses is the wheels' mean speed times `r_eff`. Every flatline needs
+//! [`FLAT_TIME`] of exact repetition. A wheel reading exactly zero or about it is not judged
+//! flat: a locked or stopped wheel reads that way. The torque commands are the controller's
+//! own outputs, not judged.
+
+use super::flatline::Flatline;
+use super::{ChannelLimits, FLATLINE, RATE, RateHold};
+use crate::sample::VehicleSample;
+use crate::vehicle::VehicleModelParams;
+
+/// The sensor channels judged (bits 0..10 of [`crate::residual::inputs::channel`]).
+pub const SENSORS: usize = 10;
+
+/// How long a vehicle channel must repeat exactly before it can be flat, s.
+pub const FLAT_TIME: f64 = 0.2;
+
+/// How long a rate violation keeps a vehicle channel implausible, s.
+pub const RATE_HOLD: f64 = 0.05;
+
+/// Smallest wheel speed a flatline is judged at, rad/s.
+const FLAT_MIN_OMEGA: f64 = 1.0;
+
+/// The limits of the vehicle channels, in channel bit order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleLimits {
+    /// Range and step limits per sensor channel.
+    pub channels: [ChannelLimits; SENSORS],
+    /// How far each channel's flatline witness must move, in its unit (`inf`: no check).
+    pub flat_move: [f64; SENSORS],
+    /// Wheelbase, m.
+    pub wheelbase: f64,
+    /// Effective rolling radius, m.
+    pub r_eff: f64,
+}
+
+impl VehicleLimits {
+    /// The limits of the module table for the model `m` at sample period `dt` (s).
+    pub fn of(m: &VehicleModelParams, dt: f64) -> Self {
+        let dt = if dt.is_finite() && dt > 0.0 { dt } else { 1e-3 };
+        let g = if m.g.is_finite() && m.g > 0.0 {
+            m.g
+        } else {
+            9.81
+        };
+        let r = if m.r_eff.is_finite() && m.r_eff > 0.0 {
+            m.r_eff
+        } else {
+            0.3
+        };
+        let l_arm = if m.lf > m.lr { m.lf } else { m.lr };
+        let yaw_acc = {
+            let a = 2.0 * 2.0 * 1.2 * m.mass * g * l_arm / m.i_z;
+            if a.is_finite() && a > 0.0 { a } else { 30.0 }
+        };
+        let accel = ChannelLimits {
+            min: -2.0 * g,
+            max: 2.0 * g,
+            max_step: 1000.0 * dt + 0.3 * g,
+        };
+        let speed = ChannelLimits {
+            min: -20.0,
+            max: 90.0,
+            max_step: 15.0 * dt + 0.5,
+        };
+        let wheel = ChannelLimits {
+            min: -20.0 / r,
+            max: 90.0 / r,
+            max_step: 2000.0 * dt + 2.0,
+        };
+        let wheelbase = m.lf + m.lr;
+        VehicleLimits {
+            channels: [
+                accel,
+                accel,
+                ChannelLimits {
+                    min: -core::f64::consts::PI,
+                    max: core::f64::consts::PI,
+                    max_step: yaw_acc * dt + 0.05,
+                },
+                speed,
+                speed,
+                ChannelLimits {
+                    min: -0.8,
+                    max: 0.8,
+                    max_step: 1.5 * dt + 0.02,
+                },
+                wheel,
+                wheel,
+                wheel,
+                wheel,
+            ],
+            flat_move: [
+                0.2,
+                0.5,
+                0.05,
+                0.5,
+                f64::INFINITY,
+                f64::INFINITY,
+                2.0,
+                2.0,
+                2.0,
+                2.0,
+            ],
+            wheelbase: if wheelbase.is_finite() && wheelbase > 0.0 {
+                wheelbase
+            } else {
+                2.7
+            },
+            r_eff: r,
+        }
+    }
+}
+
+/// What the checks found in one sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehicleVerdict {
+    /// The sample with every channel out of range or flat missing (`NaN`).
+    pub sample: VehicleSample,
+    /// Implausible channels (bits of [`crate::residual::inputs::channel`]).
+    pub implausible: u16,
+    /// The checks each channel failed, in channel bit order.
+    pub checks: [u8; SENSORS],
+}
+
+/// The plausibility checks of the vehicle channels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VehiclePlausibility {
+    limits: VehicleLimits,
+    prev: [f64; SENSORS],
+    rate: [RateHold; SENSORS],
+    flat: [Flatline; SENSORS],
+}
+
+fn sensors(s: &VehicleSample) -> [f64; SENSORS] {
+    [
+        s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, s.omega[0], s.omega[1], s.omega[2],
+        s.omega[3],
+    ]
+}
+
+impl VehiclePlausibility {
+    /// Checks with the limits `limits`.
+    pub fn new(limits: VehicleLimits) -> Self {
+        VehiclePlausibility {
+            limits,
+            prev: [f64::NAN; SENSORS],
+            rate: [RateHold::new(); SENSORS],
+            flat: [Flatline::new(); SENSORS],
+        }
+    }
+
+    /// The limits in force.
+    pub fn limits(&self) -> &VehicleLimits {
+        &self.limits
+    }
+
+    /// Judges one sample (its time finite).
+    pub fn check(&mut self, s: &VehicleSample) -> VehicleVerdict {
+        let x = sensors(s);
+        let l = &self.limits;
+        let mut checks = [0u8; SENSORS];
+        for (k, c) in checks.iter_mut().enumerate() {
+            let bits = l.channels[k].judge(x[k], self.prev[k]);
+            let rate = self.rate[k].update(bits & RATE != 0, s.t, RATE_HOLD);
+            *c = (bits & !RATE) | if rate { RATE } else { 0 };
+            // After a missing sample the next is not judged for its rate (a gap's jump).
+            self.prev[k] = x[k];
+        }
+        // Witnesses: the wheels' mean speed (of the finite ones), kinematic yaw and lateral
+        // acceleration from it and the steering angle.
+        let wheel_mean = |skip: usize| {
+            let (mut sum, mut n) = (0.0, 0.0);
+            for (i, w) in s.omega.iter().enumerate() {
+                if i != skip && w.is_finite() {
+                    sum += w;
+                    n += 1.0;
+                }
+            }
+            if n > 0.0 { sum / n } else { f64::NAN }
+        };
+        let v = wheel_mean(usize::MAX) * l.r_eff;
+        let yaw_kin = v * s.steer / l.wheelbase;
+        let witness = [
+            v - s.ax * s.t,
+            v * yaw_kin,
+            yaw_kin,
+            v,
+            f64::NAN,
+            f64::NAN,
+            wheel_mean(0),
+            wheel_mean(1),
+            wheel_mean(2),
+            wheel_mean(3),
+        ];
+        for (k, c) in checks.iter_mut().enumerate() {
+            let judged = l.flat_move[k].is_finite() && (k < 6 || libm::fabs(x[k]) > FLAT_MIN_OMEGA);
+            let flat = self.flat[k].update(s.t, x[k], witness[k], FLAT_TIME, l.flat_move[k]);
+            if judged && flat {
+                *c |= FLATLINE;
+            }
+        }
+        let mut implausible = 0u16;
+        let mut out = *s;
+        for (k, c) in checks.iter().enumerate() {
+            if *c != 0 {
+                implausible |= 1 << k;
+            }
+            // A wrong value is masked; a jump is not (the spike filter takes single spikes out
+            // of the residuals, and a masked channel is unusable for `gate.recovery_time`).
+            if *c & !RATE != 0 {
+                match k {
+                    0 => out.ax = f64::NAN,
+                    1 => out.ay = f64::NAN,
+                    2 => out.yaw_rate = f64::NAN,
+                    3 => out.vx = f64::NAN,
+                    4 => out.vx_gps = f64::NAN,
+                    5 => out.steer = f64::NAN,
+                    _ => {
+                        if let Some(w) = out.omega.get_mut(k - 6) {
+                            *w = f64::NAN;
+                        }
+                    }
+                }
+            }
+        }
+        VehicleVerdict {
+            sample: out,
+            implausible,
+            checks,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plausibility::RANGE;
+
+    fn checks() -> VehiclePlausibility {
+        VehiclePlausibility::new(VehicleLimits::of(&VehicleModelParams::default(), 1e-3))
+    }
+
+    /// An accelerating car in a gentle sine steer, with a little noise on every channel
+    /// (a deterministic dither), its wheel `stuck` frozen from 1 s.
+    fn sample(k: usize, stuck: Option<usize>) -> VehicleSample {
+        let t = k as f64 * 1e-3;
+        let dither = |c: usize| 1e-3 * (((k * 7 + c * 13) % 11) as f64 - 5.0);
+        let v = 10.0 + 1.5 * t;
+        let steer = 0.02 * libm::sin(2.0 * t);
+        let r = VehicleModelParams::default().r_eff;
+        let mut omega = [
+            v / r + dither(6),
+            v / r + dither(7),
+            v / r + dither(8),
+            v / r + dither(9),
+        ];
+        if let Some(w) = stuck {
+            if t >= 1.0 {
+                omega[w] = 11.5 / r;
+            }
+        }
+        VehicleSample {
+            t,
+            ax: 1.5 + dither(0),
+            ay: v * v * steer / 2.7 + dither(1),
+            yaw_rate: v * steer / 2.7 + dither(2),
+            vx: v + dither(3),
+            vx_gps: v,
+            steer: steer + dither(5),
+            omega,
+            torque_cmd: [100.0; 4],
+        }
+    }
+
+    #[test]
+    fn a_healthy_drive_is_plausible_throughout() {
+        let mut p = checks();
+        for k in 0..5000 {
+            let v = p.check(&sample(k, None));
+            assert_eq!(v.implausible, 0, "sample {k}: {:?}", v.checks);
+            assert_eq!(v.sample, sample(k, None));
+        }
+    }
+
+    #[test]
+    fn a_wheel_speed_frozen_while_the_car_accelerates_is_flat_and_masked() {
+        let mut p = checks();
+        let mut first = None;
+        for k in 0..4000 {
+            let v = p.check(&sample(k, Some(2)));
+            if v.implausible != 0 && first.is_none() {
+                first = Some(k);
+            }
+            if k >= 1500 {
+                assert_eq!(v.implausible, 1 << 8, "only omega_rl, sample {k}");
+                assert_eq!(v.checks[8], FLATLINE);
+                assert!(v.sample.omega[2].is_nan() && v.sample.omega[1].is_finite());
+            }
+        }
+        // Frozen at 1 s; the others gain 2 rad/s within 0.4 s at 1.5 m/s² on r_eff ≈ 0.3 m.
+        let at = first.map_or(f64::NAN, |k| k as f64 * 1e-3);
+        assert!((1.2..1.5).contains(&at), "flagged at {at} s");
+    }
+
+    #[test]
+    fn a_steady_cruise_with_exactly_repeating_channels_is_not_flat() {
+        // A noise-free, quantised log of a steady cruise: every channel repeats exactly.
+        let mut p = checks();
+        let s = VehicleSample {
+            t: 0.0,
+            ax: 0.0,
+            ay: 0.0,
+            yaw_rate: 0.0,
+            vx: 20.0,
+            vx_gps: 20.0,
+            steer: 0.0,
+            omega: [66.0; 4],
+            torque_cmd: [50.0; 4],
+        };
+        for k in 0..10_000 {
+            let v = p.check(&VehicleSample {
+                t: k as f64 * 1e-3,
+                ..s
+            });
+            assert_eq!(v.implausible, 0);
+        }
+    }
+
+    #[test]
+    fn out_of_range_and_a_noisy_yaw_rate_are_implausible_a_single_jump_briefly() {
+        let mut p = checks();
+        for k in 0..1000 {
+            p.check(&sample(k, None));
+        }
+        let mut s = sample(1000, None);
+        s.ay = 40.0;
+        let v = p.check(&s);
+        assert_eq!(v.checks[1] & RANGE, RANGE);
+        assert!(v.sample.ay.is_nan());
+        // One jump of the yaw rate by 0.5 rad/s: implausible for RATE_HOLD, then not.
+        let mut held = 0;
+        for k in 1001..1200 {
+            let mut s = sample(k, None);
+            if k == 1001 {
+                s.yaw_rate += 0.5;
+            }
+            let v = p.check(&s);
+            if v.checks[2] & RATE != 0 {
+                held += 1;
+            }
+        }
+        // The jump and the jump back, each held for 50 samples (overlapping).
+        assert!((50..=52).contains(&held), "{held} samples held");
+        // Noise of 0.3 rad/s on the yaw rate: jumps all the time, implausible throughout.
+        let mut flagged = 0;
+        for k in 1200..2200 {
+            let mut s = sample(k, None);
+            s.yaw_rate += if k % 2 == 0 { 0.3 } else { -0.3 };
+            if p.check(&s).checks[2] & RATE != 0 {
+                flagged += 1;
+            }
+        }
+        assert_eq!(flagged, 1000);
+    }
+}
