@@ -365,6 +365,13 @@ impl Diagnoser {
         let changes = match self.high.as_mut() {
             Some(h) => {
                 h.hold_learning(self.sensor_reported.iter().any(Option::is_some));
+                let mut doubt = 0u8;
+                for (i, low) in self.low.iter().enumerate() {
+                    if low.in_doubt() || self.sensor_reported.get(i).is_some_and(Option::is_some) {
+                        doubt |= 1 << i;
+                    }
+                }
+                h.drives_in_doubt(doubt);
                 let o: &HighLevelOutput = h.step(s);
                 o.changes
             }
@@ -402,6 +409,8 @@ impl Diagnoser {
                     *slot = began.then_some(e.fault);
                 }
                 e.fault = HighLevelFault::Target(FaultTarget::MotorTorque(MotorId::Wheel(id)));
+                // Its checks judged another sensor's channel.
+                e.plausibility = 0;
                 wheel = Some(w);
             }
             let Some(w) = wheel else {

@@ -1135,8 +1135,14 @@ fn codes(o: &Output) -> std::collections::BTreeMap<String, i32> {
 /// A full disk (a small tmpfs): each command family either writes its complete output or
 /// leaves the previous one untouched, with no half folder and no temporary left behind, and
 /// the error names the output path.
+/// The tmpfs of the full-disk test, kB. Measured outputs of `SHORT` (du -sk, 2026-12-17):
+/// simulate without plots 1908, with recording and plots 8048; diagnose without plots 872, with
+/// them 2220; paper of `SHORT` alone 4928; the tiny campaign 84. So the small outputs fit,
+/// and each large one does not fit beside the small one it replaces (872 + 2220 = 3092), nor
+/// the paper alone, with about 500 kB to spare either way.
+const FULL_DISK_KB: u32 = 2600;
+
 #[test]
-#[ignore = "tmpfs sizes not yet tuned: at 600 kB even the small simulate output does not fit (its ENOSPC error names the path, as asserted)"]
 fn a_full_disk_leaves_the_complete_output_or_the_old_one_for_every_command_family() {
     let dir = scratch("enospc");
     let scenario = write(&dir, "s.toml", SHORT);
@@ -1182,7 +1188,7 @@ snap paper
 snap campaign
 "#
     );
-    let Some(o) = in_tmpfs(600, &script, &dir) else {
+    let Some(o) = in_tmpfs(FULL_DISK_KB, &script, &dir) else {
         return;
     };
     let rc = codes(&o);
@@ -1204,7 +1210,7 @@ snap campaign
         assert_ne!(
             rc.get(step),
             Some(&0),
-            "{step} fits in 600 kB: make it bigger"
+            "{step} fits in {FULL_DISK_KB} kB: make it bigger"
         );
         let e = err(step);
         let path = mnt.join(name).display().to_string();

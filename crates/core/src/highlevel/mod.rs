@@ -131,6 +131,8 @@ pub struct HighLevelDiagnoser {
     plausibility: Option<VehiclePlausibility>,
     /// The plausibility checks of each slot's channels in this step ([`crate::plausibility`]).
     slot_checks: [u8; SLOTS],
+    /// The wheels whose drive has a sensor in doubt ([`HighLevelDiagnoser::drives_in_doubt`]).
+    drives_in_doubt: u8,
     /// Another part of the diagnoser has a fault open ([`HighLevelDiagnoser::hold_learning`]).
     external_hold: bool,
     out: HighLevelOutput,
@@ -234,8 +236,9 @@ impl HighLevelDiagnoser {
             },
             plausibility: config
                 .plausibility
-                .then(|| VehiclePlausibility::new(VehicleLimits::of(&model, dt))),
+                .then(|| VehiclePlausibility::new(VehicleLimits::of(&model))),
             slot_checks: [0; SLOTS],
+            drives_in_doubt: 0,
             external_hold: false,
             out: HighLevelOutput {
                 t: 0.0,
@@ -318,6 +321,14 @@ impl HighLevelDiagnoser {
         self.external_hold = hold;
     }
 
+    /// Tells the plausibility checks which wheels' drives have a sensor in doubt (bit i =
+    /// wheel i, [`crate::lowlevel::LowLevelDiagnoser::in_doubt`]): their wheel speeds' range
+    /// and rate are not blamed on the wheel-speed sensors. Stays as set until set again.
+    #[inline]
+    pub fn drives_in_doubt(&mut self, wheels: u8) {
+        self.drives_in_doubt = wheels;
+    }
+
     /// Diagnoses one vehicle sample.
     pub fn step(&mut self, s: &VehicleSample) -> &HighLevelOutput {
         // A time that is not a number is the last one (events carry finite times).
@@ -336,7 +347,7 @@ impl HighLevelDiagnoser {
         let checked;
         let (s, implausible, checks) = match self.plausibility.as_mut() {
             Some(p) => {
-                let v = p.check(s);
+                let v = p.check(s, self.drives_in_doubt);
                 checked = v.sample;
                 (&checked, v.implausible, v.checks)
             }

@@ -190,6 +190,8 @@ pub struct LowLevelDiagnoser {
     lost_after: u32,
     /// The plausibility checks in front of the residuals (`None`: switched off).
     plausibility: Option<MotorPlausibility>,
+    /// The slots implausible in the last step.
+    implausible: u8,
     events: EventManager<FaultTarget, SLOTS>,
     /// The choice ([`Self::choose`], [`NO_SLOT`] for none) whose reports would change no
     /// debounce state: every slot passed and (if a slot) that one failed at its threshold.
@@ -277,6 +279,7 @@ impl LowLevelDiagnoser {
             plausibility: config
                 .plausibility
                 .then(|| MotorPlausibility::new(MotorLimits::of(&model, dt))),
+            implausible: 0,
             events: EventManager::new(
                 params,
                 [
@@ -342,6 +345,13 @@ impl LowLevelDiagnoser {
         &self.learner
     }
 
+    /// Whether a sensor of this drive is in doubt: a slot's debounce is not passed, or a
+    /// channel was implausible in the last step. The real torque of such a drive may be far
+    /// from its command, and the wheel's speed may move faster than a healthy drive moves it.
+    pub fn in_doubt(&self) -> bool {
+        self.events.passed() as u8 & ALL_SENSORS != ALL_SENSORS || self.implausible != 0
+    }
+
     /// The confirmed low-level fault, if any (the slot whose event is in progress).
     pub fn confirmed(&self) -> Option<FaultTarget> {
         self.events.active().next().map(|e| e.fault)
@@ -367,9 +377,10 @@ impl LowLevelDiagnoser {
         };
         // The plausibility checks: an implausible channel is missing from here on, and its
         // slot gets PreFailed below. A value that `bounded` dropped is out of range too.
+        let settled = self.events.passed() as u8 & !self.implausible;
         let (verdict, s) = match self.plausibility.as_mut() {
             Some(p) => {
-                let mut v = p.check(s);
+                let mut v = p.check(s, settled);
                 let beyond = [
                     raw.ia.is_finite() && !s.ia.is_finite(),
                     raw.ib.is_finite() && !s.ib.is_finite(),
@@ -386,6 +397,7 @@ impl LowLevelDiagnoser {
             }
             None => ((0u8, [0u8; SLOTS]), *s),
         };
+        self.implausible = verdict.0;
         let s = &s;
         // One test for the usual sample (every channel finite).
         let all_finite = ((nan_unless_finite(s.ia) + nan_unless_finite(s.ib))

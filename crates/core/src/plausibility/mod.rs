@@ -56,25 +56,60 @@ pub struct ChannelLimits {
     pub min: f64,
     /// Largest plausible value.
     pub max: f64,
-    /// Largest plausible change between two samples (the physical rate limit times the sample
-    /// period, plus what noise and quantisation add).
-    pub max_step: f64,
+    /// Largest plausible rate of change, unit/s.
+    pub max_rate: f64,
+    /// What noise and quantisation add to a change, unit.
+    pub floor: f64,
+}
+
+/// The last value a channel changed to, and when, s: a rate is judged between changes, so a
+/// signal held between its updates (a 10 Hz GPS speed sampled at 1 kHz) is judged over the
+/// time since its last update, not per sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LastChange {
+    value: f64,
+    t: f64,
+}
+
+impl Default for LastChange {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl LastChange {
+    /// Nothing seen yet.
+    pub const fn new() -> Self {
+        LastChange {
+            value: f64::NAN,
+            t: 0.0,
+        }
+    }
 }
 
 impl ChannelLimits {
-    /// The checks `x` fails after the sample `prev`: [`RANGE`], [`RATE`] (judged only when
-    /// `prev` is finite). A missing `x` fails none (missing is its own state).
+    /// The checks the sample `x` at `t` (s) fails: [`RANGE`]; [`RATE`] when it differs from the
+    /// last value by more than `max_rate` times the time since that value came, plus `floor`.
+    /// A missing `x` fails none (missing is its own state) and the next value after it is not
+    /// judged for its rate (a gap's jump).
     #[inline]
-    pub fn judge(&self, x: f64, prev: f64) -> u8 {
+    pub fn judge(&self, x: f64, t: f64, last: &mut LastChange) -> u8 {
         if !x.is_finite() {
+            last.value = f64::NAN;
             return 0;
         }
         let mut bits = 0;
         if !(self.min..=self.max).contains(&x) {
             bits |= RANGE;
         }
-        if prev.is_finite() && libm::fabs(x - prev) > self.max_step {
-            bits |= RATE;
+        if x != last.value {
+            let elapsed = if t > last.t { t - last.t } else { 0.0 };
+            if last.value.is_finite()
+                && libm::fabs(x - last.value) > self.max_rate * elapsed + self.floor
+            {
+                bits |= RATE;
+            }
+            *last = LastChange { value: x, t };
         }
         bits
     }
@@ -117,18 +152,30 @@ mod tests {
         let l = ChannelLimits {
             min: -1.0,
             max: 1.0,
-            max_step: 0.1,
+            max_rate: 100.0,
+            floor: 0.05,
         };
-        assert_eq!(l.judge(0.5, 0.45), 0);
-        assert_eq!(l.judge(1.5, 1.45), RANGE);
-        assert_eq!(l.judge(0.5, 0.0), RATE);
-        assert_eq!(l.judge(0.5, f64::NAN), 0, "no previous sample, no rate");
+        let mut last = LastChange::new();
         assert_eq!(
-            l.judge(0.5, f64::INFINITY),
+            l.judge(0.4, 0.0, &mut last),
+            0,
+            "no previous value, no rate"
+        );
+        assert_eq!(l.judge(0.45, 1e-3, &mut last), 0);
+        assert_eq!(l.judge(1.5, 2e-3, &mut last), RANGE | RATE);
+        assert_eq!(l.judge(1.45, 3e-3, &mut last), RANGE);
+        assert_eq!(l.judge(f64::NAN, 4e-3, &mut last), 0);
+        assert_eq!(
+            l.judge(0.0, 5e-3, &mut last),
             0,
             "after a missing sample, no rate"
         );
-        assert_eq!(l.judge(f64::NAN, 0.0), 0);
+        // Held for 10 ms, then 0.9 higher: within 100/s over 10 ms plus the floor.
+        for k in 6..15 {
+            assert_eq!(l.judge(0.0, k as f64 * 1e-3, &mut last), 0);
+        }
+        assert_eq!(l.judge(0.9, 15e-3, &mut last), 0);
+        assert_eq!(l.judge(0.0, 16e-3, &mut last), RATE);
         let mut names = check_names(RANGE | FLATLINE);
         assert_eq!(
             (names.next(), names.next(), names.next()),

@@ -2,9 +2,9 @@
 //! the motor preset ([`MotorModel`]: `i_max`, `v_dc`, `ld`, `lq`, `phi_m`, `np`); `dt` is the
 //! motor sample period (s):
 //!
-//! | channel | slot | range | largest step per sample | flatline witness (moved by) |
+//! | channel | slot | range | rate limit + floor | flatline witness (moved by) |
 //! | --- | --- | --- | --- | --- |
-//! | `ia`, `ib` | current_a, current_b | ±2.5 `i_max` (a current sensor's span is 1.5-2 times the rating) | 3 `v_dc` / min(`ld`, `lq`) · dt + 0.05 `i_max` | the other phase's current (0.1 `i_max`) and the angle turned (1 rad) |
+//! | `ia`, `ib` | current_a, current_b | ±2.5 `i_max` (a current sensor's span is 1.5-2 times the rating) | 3 `v_dc` / min(`ld`, `lq`) + 0.05 `i_max` | the other phase's current (0.1 `i_max`) and the angle turned (1 rad) |
 //! | `theta` | position | −2π..4π (an angle is read modulo 2π: only values no encoder gives) | none | the electrical angle turned, ∫ `np` ω_r dt (1 rad) |
 //! | `omega_r` | position | ±4 `v_dc` / (`np` `phi_m`): four times the speed whose back-EMF is the bus voltage | none | none (a speed estimate may be held between its updates) |
 //!
@@ -17,7 +17,7 @@
 //! was), an angle that repeats while the rotor turned by a radian.
 
 use super::flatline::Flatline;
-use super::{ChannelLimits, FLATLINE, RATE, RateHold};
+use super::{ChannelLimits, FLATLINE, LastChange, RANGE, RATE, RateHold};
 use crate::motor::MotorModel;
 use crate::sample::MotorSample;
 
@@ -54,15 +54,16 @@ impl MotorLimits {
     pub fn of(m: &MotorModel, dt: f64) -> Self {
         let dt = if dt.is_finite() && dt > 0.0 { dt } else { 5e-5 };
         let l_min = if m.ld < m.lq { m.ld } else { m.lq };
-        let step = 3.0 * m.v_dc / l_min * dt + 0.05 * m.i_max;
+        let rate = 3.0 * m.v_dc / l_min;
         let current = ChannelLimits {
             min: -2.5 * m.i_max,
             max: 2.5 * m.i_max,
-            max_step: if step.is_finite() {
-                step
+            max_rate: if rate.is_finite() {
+                rate
             } else {
                 f64::INFINITY
             },
+            floor: 0.05 * m.i_max,
         };
         let tau = core::f64::consts::TAU;
         let omega_max = 4.0 * m.v_dc / (m.np * m.phi_m);
@@ -78,12 +79,14 @@ impl MotorLimits {
                 ChannelLimits {
                     min: -tau,
                     max: 2.0 * tau,
-                    max_step: f64::INFINITY,
+                    max_rate: f64::INFINITY,
+                    floor: 0.0,
                 },
                 ChannelLimits {
                     min: -omega_max,
                     max: omega_max,
-                    max_step: f64::INFINITY,
+                    max_rate: f64::INFINITY,
+                    floor: 0.0,
                 },
             ],
             current_move: 0.1 * m.i_max,
@@ -109,7 +112,7 @@ pub struct MotorVerdict {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotorPlausibility {
     limits: MotorLimits,
-    prev: [f64; CHANNELS],
+    last: [LastChange; CHANNELS],
     rate: [RateHold; CHANNELS],
     /// Flatlines of `ia`, `ib` against the other phase, of `theta`, and of `ia`, `ib` against
     /// the angle turned.
@@ -123,7 +126,7 @@ impl MotorPlausibility {
     pub fn new(limits: MotorLimits) -> Self {
         MotorPlausibility {
             limits,
-            prev: [f64::NAN; CHANNELS],
+            last: [LastChange::new(); CHANNELS],
             rate: [RateHold::new(); CHANNELS],
             flat: [Flatline::new(); 5],
             turned: 0.0,
@@ -135,18 +138,21 @@ impl MotorPlausibility {
         &self.limits
     }
 
-    /// Judges one sample (its time finite).
+    /// Judges one sample (its time finite). `settled`: the slots (bit k = slot k) whose
+    /// sensor the low level holds healthy (debounce passed, plausible in the last step). A
+    /// phase current's range and rate are blamed on its sensor only while the other phase and
+    /// the position are settled and plausible now: when another sensor of the drive fails, the
+    /// controller misled by it can drive the real currents far beyond the rating and faster
+    /// than their rate limit, and the healthy phase measures them truly.
     #[inline]
-    pub fn check(&mut self, s: &MotorSample) -> MotorVerdict {
+    pub fn check(&mut self, s: &MotorSample, settled: u8) -> MotorVerdict {
         let l = &self.limits;
         let x = [s.ia, s.ib, s.theta, s.omega_r];
         let mut bits = [0u8; CHANNELS];
         for (k, b) in bits.iter_mut().enumerate() {
-            let found = l.channels[k].judge(x[k], self.prev[k]);
+            let found = l.channels[k].judge(x[k], s.t, &mut self.last[k]);
             let rate = self.rate[k].update(found & RATE != 0, s.t, RATE_HOLD);
             *b = (found & !RATE) | if rate { RATE } else { 0 };
-            // After a missing sample the next is not judged for its rate (a gap's jump).
-            self.prev[k] = x[k];
         }
         if s.omega_r.is_finite() {
             self.turned += libm::fabs(l.np * s.omega_r) * l.dt;
@@ -164,6 +170,13 @@ impl MotorPlausibility {
         }
         if f[2].update(t, s.theta, turned, FLAT_TIME, am) {
             bits[2] |= FLATLINE;
+        }
+        let position_ok = bits[2] | bits[3] == 0 && settled & 4 != 0;
+        for k in 0..2 {
+            let other = 1 - k;
+            if !(position_ok && bits[other] == 0 && settled & (1 << other) != 0) {
+                bits[k] &= !(RANGE | RATE);
+            }
         }
         let mut checks = [0u8; 3];
         let mut implausible = 0u8;
@@ -243,7 +256,7 @@ mod tests {
     fn a_healthy_drive_is_plausible_throughout() {
         let mut p = checks();
         for k in 0..40_000 {
-            let v = p.check(&sample(k));
+            let v = p.check(&sample(k), 0b111);
             assert_eq!(v.implausible, 0, "sample {k}: {:?}", v.checks);
         }
     }
@@ -264,7 +277,7 @@ mod tests {
                 } else {
                     frozen = s;
                 }
-                let v = p.check(&s);
+                let v = p.check(&s, 0b111);
                 if v.implausible != 0 {
                     assert_eq!(v.implausible, 1 << slot, "{name}: only its slot");
                     assert_eq!(v.checks[slot], FLATLINE);
@@ -288,7 +301,7 @@ mod tests {
             if k == 1000 {
                 s.ib += 3.0 * table4().i_max;
             }
-            let v = p.check(&s);
+            let v = p.check(&s, 0b111);
             if v.implausible & 2 != 0 {
                 flagged += 1;
                 assert_ne!(v.checks[1] & RATE, 0);
@@ -307,7 +320,19 @@ mod tests {
                 vd: 1.0,
                 vq: 0.5,
             };
-            assert_eq!(p.check(&s).implausible, 0);
+            assert_eq!(p.check(&s, 0b111).implausible, 0);
         }
+    }
+
+    #[test]
+    fn a_wild_current_is_not_blamed_on_its_sensor_while_the_other_phase_is_suspect() {
+        let mut p = checks();
+        let mut s = sample(0);
+        s.ia = 3.0 * table4().i_max;
+        // Phase b's sensor is not settled (its debounce counts): a's over-current is real.
+        assert_eq!(p.check(&s, 0b101).implausible, 0);
+        let v = p.check(&s, 0b111);
+        assert_eq!((v.implausible, v.checks[0]), (1, RANGE));
+        assert!(v.sample.ia.is_nan());
     }
 }

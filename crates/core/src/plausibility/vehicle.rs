@@ -1,15 +1,19 @@
 //! Plausibility of the vehicle channels (high level, [`crate::plausibility`]). Limits, from the
 //! vehicle model preset ([`VehicleModelParams`]: `g`, `r_eff`, the wheelbase, the mass and yaw
-//! inertia) and stated physics; `dt` is the vehicle sample period (s):
+//! inertia) and stated physics:
 //!
-//! | channel | range | largest step per sample | flatline witness (moved by) |
+//! | channel | range | rate limit + floor | flatline witness (moved by) |
 //! | --- | --- | --- | --- |
-//! | `ax`, `ay` | ±2 g: no road tyre gives 1.5 g | 1000 m/s³ · dt + 0.3 g | `ax`: wheel speed − `ax`·t (0.2 m/s); `ay`: v² δ / L (0.5 m/s²) |
-//! | `yaw_rate` | ±π rad/s | `YAW_ACC` · dt + 0.05 rad/s | v δ / L (0.05 rad/s) |
-//! | `vx`, `vx_gps` | −20..90 m/s | 15 m/s² · dt + 0.5 m/s | `vx`: the wheels' mean speed (0.5 m/s); GPS: none (held between fixes) |
-//! | `steer` | ±0.8 rad (road-wheel lock is about 0.6) | 1.5 rad/s · dt + 0.02 rad | none: a steering wheel may stay put |
-//! | `omega_W` | (−20..90 m/s) / `r_eff` | 2000 rad/s² · dt + 2 rad/s | the other wheels' mean (2 rad/s), only while \|ω\| > 1 rad/s |
+//! | `ax`, `ay` | ±2 g: no road tyre gives 1.5 g | 1000 m/s³ + 0.3 g | `ax`: wheel speed − `ax`·t (0.2 m/s); `ay`: v² δ / L (0.5 m/s²) |
+//! | `yaw_rate` | ±π rad/s | `YAW_ACC` + 0.05 rad/s | v δ / L (0.05 rad/s) |
+//! | `vx`, `vx_gps` | ±[`SPEED_MAX`] | 60 m/s² + 0.5 m/s | `vx`: the wheels' mean speed (0.5 m/s); GPS: none (held between fixes) |
+//! | `steer` | ±0.8 rad (road-wheel lock is about 0.6) | 1.5 rad/s + 0.02 rad | none: a steering wheel may stay put |
+//! | `omega_W` | ±[`SPEED_MAX`] / `r_eff` | 2000 rad/s² + 2 rad/s | the other wheels' mean (2 rad/s), only while \|ω\| > 1 rad/s |
 //!
+//! A rate is judged between a channel's changes ([`super::ChannelLimits::judge`]), so a signal
+//! held between updates is judged over the time since its last one. The speeds' 60 m/s²: the
+//! tyres' 1.5 g plus the `v ψ̇` a spinning car's body-frame speed changes by (30 m/s at
+//! 1.5 rad/s).
 //! `YAW_ACC` is twice the yaw acceleration of a full friction couple, `2 μ m g l / I_z` at
 //! μ = 1.2 with `l` the longer axle distance. The wheel step allows a wheel's spin-up or lock
 //! on ice (2000 rad/s² is 2400 N·m on a 1.2 kg·m² wheel) and the speed sensors' pulse jitter;
@@ -19,7 +23,7 @@
 //! own outputs, not judged.
 
 use super::flatline::Flatline;
-use super::{ChannelLimits, FLATLINE, RATE, RateHold};
+use super::{ChannelLimits, FLATLINE, LastChange, RANGE, RATE, RateHold};
 use crate::sample::VehicleSample;
 use crate::vehicle::VehicleModelParams;
 
@@ -31,6 +35,10 @@ pub const FLAT_TIME: f64 = 0.2;
 
 /// How long a rate violation keeps a vehicle channel implausible, s.
 pub const RATE_HOLD: f64 = 0.05;
+
+/// Largest plausible speed of a car, either way (a car spun round at speed slides backwards),
+/// m/s: 324 km/h.
+pub const SPEED_MAX: f64 = 90.0;
 
 /// Smallest wheel speed a flatline is judged at, rad/s.
 const FLAT_MIN_OMEGA: f64 = 1.0;
@@ -49,9 +57,8 @@ pub struct VehicleLimits {
 }
 
 impl VehicleLimits {
-    /// The limits of the module table for the model `m` at sample period `dt` (s).
-    pub fn of(m: &VehicleModelParams, dt: f64) -> Self {
-        let dt = if dt.is_finite() && dt > 0.0 { dt } else { 1e-3 };
+    /// The limits of the module table for the model `m`.
+    pub fn of(m: &VehicleModelParams) -> Self {
         let g = if m.g.is_finite() && m.g > 0.0 {
             m.g
         } else {
@@ -70,17 +77,20 @@ impl VehicleLimits {
         let accel = ChannelLimits {
             min: -2.0 * g,
             max: 2.0 * g,
-            max_step: 1000.0 * dt + 0.3 * g,
+            max_rate: 1000.0,
+            floor: 0.3 * g,
         };
         let speed = ChannelLimits {
-            min: -20.0,
-            max: 90.0,
-            max_step: 15.0 * dt + 0.5,
+            min: -SPEED_MAX,
+            max: SPEED_MAX,
+            max_rate: 60.0,
+            floor: 0.5,
         };
         let wheel = ChannelLimits {
-            min: -20.0 / r,
-            max: 90.0 / r,
-            max_step: 2000.0 * dt + 2.0,
+            min: -SPEED_MAX / r,
+            max: SPEED_MAX / r,
+            max_rate: 2000.0,
+            floor: 2.0,
         };
         let wheelbase = m.lf + m.lr;
         VehicleLimits {
@@ -90,14 +100,16 @@ impl VehicleLimits {
                 ChannelLimits {
                     min: -core::f64::consts::PI,
                     max: core::f64::consts::PI,
-                    max_step: yaw_acc * dt + 0.05,
+                    max_rate: yaw_acc,
+                    floor: 0.05,
                 },
                 speed,
                 speed,
                 ChannelLimits {
                     min: -0.8,
                     max: 0.8,
-                    max_step: 1.5 * dt + 0.02,
+                    max_rate: 1.5,
+                    floor: 0.02,
                 },
                 wheel,
                 wheel,
@@ -141,7 +153,7 @@ pub struct VehicleVerdict {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VehiclePlausibility {
     limits: VehicleLimits,
-    prev: [f64; SENSORS],
+    last: [LastChange; SENSORS],
     rate: [RateHold; SENSORS],
     flat: [Flatline; SENSORS],
 }
@@ -158,7 +170,7 @@ impl VehiclePlausibility {
     pub fn new(limits: VehicleLimits) -> Self {
         VehiclePlausibility {
             limits,
-            prev: [f64::NAN; SENSORS],
+            last: [LastChange::new(); SENSORS],
             rate: [RateHold::new(); SENSORS],
             flat: [Flatline::new(); SENSORS],
         }
@@ -169,17 +181,18 @@ impl VehiclePlausibility {
         &self.limits
     }
 
-    /// Judges one sample (its time finite).
-    pub fn check(&mut self, s: &VehicleSample) -> VehicleVerdict {
+    /// Judges one sample (its time finite). `drives_in_doubt`: the wheels (bit i = wheel i)
+    /// whose drive has a sensor in doubt at the low level. A wheel-speed sensor is not blamed
+    /// for the range or rate of such a wheel's speed: a drive misled by a faulty current or
+    /// position sensor can spin its wheel up or lock it faster than any healthy drive.
+    pub fn check(&mut self, s: &VehicleSample, drives_in_doubt: u8) -> VehicleVerdict {
         let x = sensors(s);
         let l = &self.limits;
         let mut checks = [0u8; SENSORS];
         for (k, c) in checks.iter_mut().enumerate() {
-            let bits = l.channels[k].judge(x[k], self.prev[k]);
+            let bits = l.channels[k].judge(x[k], s.t, &mut self.last[k]);
             let rate = self.rate[k].update(bits & RATE != 0, s.t, RATE_HOLD);
             *c = (bits & !RATE) | if rate { RATE } else { 0 };
-            // After a missing sample the next is not judged for its rate (a gap's jump).
-            self.prev[k] = x[k];
         }
         // Witnesses: the wheels' mean speed (of the finite ones), kinematic yaw and lateral
         // acceleration from it and the steering angle.
@@ -212,6 +225,11 @@ impl VehiclePlausibility {
             let flat = self.flat[k].update(s.t, x[k], witness[k], FLAT_TIME, l.flat_move[k]);
             if judged && flat {
                 *c |= FLATLINE;
+            }
+        }
+        for (i, c) in checks[6..].iter_mut().enumerate() {
+            if drives_in_doubt & (1 << i) != 0 {
+                *c &= !(RANGE | RATE);
             }
         }
         let mut implausible = 0u16;
@@ -249,10 +267,9 @@ impl VehiclePlausibility {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plausibility::RANGE;
 
     fn checks() -> VehiclePlausibility {
-        VehiclePlausibility::new(VehicleLimits::of(&VehicleModelParams::default(), 1e-3))
+        VehiclePlausibility::new(VehicleLimits::of(&VehicleModelParams::default()))
     }
 
     /// An accelerating car in a gentle sine steer, with a little noise on every channel
@@ -291,7 +308,7 @@ mod tests {
     fn a_healthy_drive_is_plausible_throughout() {
         let mut p = checks();
         for k in 0..5000 {
-            let v = p.check(&sample(k, None));
+            let v = p.check(&sample(k, None), 0);
             assert_eq!(v.implausible, 0, "sample {k}: {:?}", v.checks);
             assert_eq!(v.sample, sample(k, None));
         }
@@ -302,7 +319,7 @@ mod tests {
         let mut p = checks();
         let mut first = None;
         for k in 0..4000 {
-            let v = p.check(&sample(k, Some(2)));
+            let v = p.check(&sample(k, Some(2)), 0);
             if v.implausible != 0 && first.is_none() {
                 first = Some(k);
             }
@@ -333,10 +350,13 @@ mod tests {
             torque_cmd: [50.0; 4],
         };
         for k in 0..10_000 {
-            let v = p.check(&VehicleSample {
-                t: k as f64 * 1e-3,
-                ..s
-            });
+            let v = p.check(
+                &VehicleSample {
+                    t: k as f64 * 1e-3,
+                    ..s
+                },
+                0,
+            );
             assert_eq!(v.implausible, 0);
         }
     }
@@ -345,11 +365,11 @@ mod tests {
     fn out_of_range_and_a_noisy_yaw_rate_are_implausible_a_single_jump_briefly() {
         let mut p = checks();
         for k in 0..1000 {
-            p.check(&sample(k, None));
+            p.check(&sample(k, None), 0);
         }
         let mut s = sample(1000, None);
         s.ay = 40.0;
-        let v = p.check(&s);
+        let v = p.check(&s, 0);
         assert_eq!(v.checks[1] & RANGE, RANGE);
         assert!(v.sample.ay.is_nan());
         // One jump of the yaw rate by 0.5 rad/s: implausible for RATE_HOLD, then not.
@@ -359,7 +379,7 @@ mod tests {
             if k == 1001 {
                 s.yaw_rate += 0.5;
             }
-            let v = p.check(&s);
+            let v = p.check(&s, 0);
             if v.checks[2] & RATE != 0 {
                 held += 1;
             }
@@ -371,10 +391,25 @@ mod tests {
         for k in 1200..2200 {
             let mut s = sample(k, None);
             s.yaw_rate += if k % 2 == 0 { 0.3 } else { -0.3 };
-            if p.check(&s).checks[2] & RATE != 0 {
+            if p.check(&s, 0).checks[2] & RATE != 0 {
                 flagged += 1;
             }
         }
         assert_eq!(flagged, 1000);
+    }
+
+    #[test]
+    fn a_wheel_whose_drive_is_in_doubt_may_spin_up_without_blaming_its_sensor() {
+        let mut p = checks();
+        for k in 0..1000 {
+            p.check(&sample(k, None), 0);
+        }
+        let mut s = sample(1000, None);
+        s.omega[1] += 30.0;
+        assert_eq!(p.check(&s, 0b0010).implausible, 0);
+        s = sample(1001, None);
+        s.omega[1] += 60.0;
+        let v = p.check(&s, 0);
+        assert_eq!((v.implausible, v.checks[7]), (1 << 7, RATE));
     }
 }
