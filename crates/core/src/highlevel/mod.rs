@@ -348,8 +348,12 @@ impl HighLevelDiagnoser {
         let (s, implausible, checks) = match self.plausibility.as_mut() {
             Some(p) => {
                 let v = p.check(s, self.drives_in_doubt);
-                checked = v.sample;
-                (&checked, v.implausible, v.checks)
+                if v.masked != 0 {
+                    checked = v.apply(s);
+                    (&checked, v.implausible, v.checks)
+                } else {
+                    (s, v.implausible, v.checks)
+                }
             }
             None => (s, 0, [0; SENSORS]),
         };

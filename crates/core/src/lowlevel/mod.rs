@@ -377,28 +377,35 @@ impl LowLevelDiagnoser {
         };
         // The plausibility checks: an implausible channel is missing from here on, and its
         // slot gets PreFailed below. A value that `bounded` dropped is out of range too.
-        let settled = self.events.passed() as u8 & !self.implausible;
+        let (events, implausible) = (&self.events, self.implausible);
+        let checked;
         let (verdict, s) = match self.plausibility.as_mut() {
             Some(p) => {
-                let mut v = p.check(s, settled);
-                let beyond = [
-                    raw.ia.is_finite() && !s.ia.is_finite(),
-                    raw.ib.is_finite() && !s.ib.is_finite(),
-                    (raw.theta.is_finite() && !s.theta.is_finite())
-                        || (raw.omega_r.is_finite() && !s.omega_r.is_finite()),
-                ];
-                for (slot, b) in beyond.iter().enumerate() {
-                    if *b {
-                        v.checks[slot] |= RANGE;
-                        v.implausible |= 1 << slot;
+                let mut v = p.check(s, || events.passed() as u8 & !implausible);
+                if !(s.ia + s.ib + s.theta + s.omega_r).is_finite() {
+                    let beyond = [
+                        raw.ia.is_finite() && !s.ia.is_finite(),
+                        raw.ib.is_finite() && !s.ib.is_finite(),
+                        (raw.theta.is_finite() && !s.theta.is_finite())
+                            || (raw.omega_r.is_finite() && !s.omega_r.is_finite()),
+                    ];
+                    for (slot, b) in beyond.iter().enumerate() {
+                        if *b {
+                            v.checks[slot] |= RANGE;
+                            v.implausible |= 1 << slot;
+                        }
                     }
                 }
-                ((v.implausible, v.checks), v.sample)
+                if v.masked != 0 {
+                    checked = v.apply(s);
+                    ((v.implausible, v.checks), &checked)
+                } else {
+                    ((v.implausible, v.checks), s)
+                }
             }
-            None => ((0u8, [0u8; SLOTS]), *s),
+            None => ((0u8, [0u8; SLOTS]), s),
         };
         self.implausible = verdict.0;
-        let s = &s;
         // One test for the usual sample (every channel finite).
         let all_finite = ((nan_unless_finite(s.ia) + nan_unless_finite(s.ib))
             + (nan_unless_finite(s.theta) + nan_unless_finite(s.omega_r))

@@ -92,21 +92,20 @@ impl ChannelLimits {
     /// last value by more than `max_rate` times the time since that value came, plus `floor`.
     /// A missing `x` fails none (missing is its own state) and the next value after it is not
     /// judged for its rate (a gap's jump).
-    #[inline]
+    #[inline(always)]
     pub fn judge(&self, x: f64, t: f64, last: &mut LastChange) -> u8 {
         if !x.is_finite() {
             last.value = f64::NAN;
             return 0;
         }
         let mut bits = 0;
-        if !(self.min..=self.max).contains(&x) {
-            bits |= RANGE;
+        if x < self.min || x > self.max {
+            bits = RANGE;
         }
         if x != last.value {
-            let elapsed = if t > last.t { t - last.t } else { 0.0 };
-            if last.value.is_finite()
-                && libm::fabs(x - last.value) > self.max_rate * elapsed + self.floor
-            {
+            let elapsed = t - last.t;
+            // Not after a missing sample (`last.value` NaN), nor against a clock gone back.
+            if libm::fabs(x - last.value) > self.max_rate * elapsed + self.floor && elapsed >= 0.0 {
                 bits |= RATE;
             }
             *last = LastChange { value: x, t };
@@ -129,17 +128,21 @@ impl RateHold {
     }
 
     /// Whether the channel is held implausible at `t` after a violation now (`violated`).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn update(&mut self, violated: bool, t: f64, hold: f64) -> bool {
         if violated {
             self.until = t + hold;
             return true;
         }
-        // A clock that went back by more than the hold ends it.
-        if t < self.until - hold {
-            self.until = f64::NEG_INFINITY;
+        if t < self.until {
+            // A clock that went back by more than the hold ends it.
+            if self.until - t > hold {
+                self.until = f64::NEG_INFINITY;
+                return false;
+            }
+            return true;
         }
-        t < self.until
+        false
     }
 }
 

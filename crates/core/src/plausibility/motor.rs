@@ -31,9 +31,6 @@ pub const RATE_HOLD: f64 = 0.0025;
 /// Channels judged: `ia`, `ib`, `theta`, `omega_r`.
 pub const CHANNELS: usize = 4;
 
-/// The low-level slot of each channel (current_a, current_b, position).
-pub const SLOT_OF: [usize; CHANNELS] = [0, 1, 2, 2];
-
 /// The limits of a drive's channels (`ia`, `ib`, `theta`, `omega_r`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotorLimits {
@@ -98,26 +95,48 @@ impl MotorLimits {
 }
 
 /// What the checks found in one motor sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct MotorVerdict {
-    /// The sample with every channel out of range or flat missing (`NaN`).
-    pub sample: MotorSample,
     /// Implausible slots (bit k = slot k: current_a, current_b, position).
     pub implausible: u8,
     /// The checks each slot failed.
     pub checks: [u8; 3],
+    /// The slots whose channels are to be read as missing (out of range or flat: a wrong
+    /// value; a jump is not masked, since a masked channel restarts the model and leaves the
+    /// residuals unevaluable for `lowlevel.gate.recovery_time`).
+    pub masked: u8,
+}
+
+impl MotorVerdict {
+    /// `s` with the masked slots' channels missing (`NaN`; the position slot masks the angle
+    /// and the speed).
+    pub fn apply(&self, s: &MotorSample) -> MotorSample {
+        let mut out = *s;
+        if self.masked & 1 != 0 {
+            out.ia = f64::NAN;
+        }
+        if self.masked & 2 != 0 {
+            out.ib = f64::NAN;
+        }
+        if self.masked & 4 != 0 {
+            out.theta = f64::NAN;
+            out.omega_r = f64::NAN;
+        }
+        out
+    }
 }
 
 /// The plausibility checks of one drive's channels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotorPlausibility {
     limits: MotorLimits,
-    last: [LastChange; CHANNELS],
-    rate: [RateHold; CHANNELS],
-    /// Flatlines of `ia`, `ib` against the other phase, of `theta`, and of `ia`, `ib` against
-    /// the angle turned.
-    flat: [Flatline; 5],
-    /// Electrical angle turned since the start, rad (the angle's witness).
+    last: [LastChange; 2],
+    rate: [RateHold; 2],
+    /// Flatlines of `ia` and `ib` (witnesses: the other phase, the angle turned) and of
+    /// `theta` (the angle turned).
+    flat: [Flatline; 3],
+    /// Electrical angle turned while some channel repeats, rad (the angle's witness; only
+    /// differences over a repetition are read).
     turned: f64,
 }
 
@@ -126,9 +145,9 @@ impl MotorPlausibility {
     pub fn new(limits: MotorLimits) -> Self {
         MotorPlausibility {
             limits,
-            last: [LastChange::new(); CHANNELS],
-            rate: [RateHold::new(); CHANNELS],
-            flat: [Flatline::new(); 5],
+            last: [LastChange::new(); 2],
+            rate: [RateHold::new(); 2],
+            flat: [Flatline::new(); 3],
             turned: 0.0,
         }
     }
@@ -138,73 +157,63 @@ impl MotorPlausibility {
         &self.limits
     }
 
-    /// Judges one sample (its time finite). `settled`: the slots (bit k = slot k) whose
-    /// sensor the low level holds healthy (debounce passed, plausible in the last step). A
-    /// phase current's range and rate are blamed on its sensor only while the other phase and
-    /// the position are settled and plausible now: when another sensor of the drive fails, the
-    /// controller misled by it can drive the real currents far beyond the rating and faster
-    /// than their rate limit, and the healthy phase measures them truly.
+    /// Judges one sample (its time finite). `settled` gives the slots (bit k = slot k) whose
+    /// sensor the low level holds healthy (debounce passed, plausible in the last step); it is
+    /// asked only when a check fails. A phase current's range and rate are blamed on its
+    /// sensor only while the other phase and the position are settled and plausible now: when
+    /// another sensor of the drive fails, the controller misled by it can drive the real
+    /// currents far beyond the rating and faster than their rate limit, and the healthy phase
+    /// measures them truly.
     #[inline]
-    pub fn check(&mut self, s: &MotorSample, settled: u8) -> MotorVerdict {
+    pub fn check(&mut self, s: &MotorSample, settled: impl FnOnce() -> u8) -> MotorVerdict {
         let l = &self.limits;
-        let x = [s.ia, s.ib, s.theta, s.omega_r];
-        let mut bits = [0u8; CHANNELS];
-        for (k, b) in bits.iter_mut().enumerate() {
-            let found = l.channels[k].judge(x[k], s.t, &mut self.last[k]);
-            let rate = self.rate[k].update(found & RATE != 0, s.t, RATE_HOLD);
-            *b = (found & !RATE) | if rate { RATE } else { 0 };
-        }
-        if s.omega_r.is_finite() {
-            self.turned += libm::fabs(l.np * s.omega_r) * l.dt;
-        }
         let t = s.t;
+        let [ca, cb, cth, com] = &l.channels;
+        let ja = ca.judge(s.ia, t, &mut self.last[0]);
+        let jb = cb.judge(s.ib, t, &mut self.last[1]);
+        let out_of = |c: &ChannelLimits, x: f64| x < c.min || x > c.max;
+        let mut p = if out_of(cth, s.theta) | out_of(com, s.omega_r) {
+            RANGE
+        } else {
+            0
+        };
+        let rate_a = self.rate[0].update(ja & RATE != 0, t, RATE_HOLD);
+        let rate_b = self.rate[1].update(jb & RATE != 0, t, RATE_HOLD);
+        let mut a = (ja & RANGE) | if rate_a { RATE } else { 0 };
+        let mut b = (jb & RANGE) | if rate_b { RATE } else { 0 };
         // A phase current must move when current flows (the other phase moved) and the rotor
         // turned: at standstill a current step may leave one phase where it was.
         let (turned, cm, am) = (self.turned, l.current_move, l.angle_move);
         let f = &mut self.flat;
-        if f[0].update(t, s.ia, s.ib, FLAT_TIME, cm) & f[3].update(t, s.ia, turned, FLAT_TIME, am) {
-            bits[0] |= FLATLINE;
+        if f[0].update(t, s.ia, FLAT_TIME, [cm, am], || [s.ib, turned]) {
+            a |= FLATLINE;
         }
-        if f[1].update(t, s.ib, s.ia, FLAT_TIME, cm) & f[4].update(t, s.ib, turned, FLAT_TIME, am) {
-            bits[1] |= FLATLINE;
+        if f[1].update(t, s.ib, FLAT_TIME, [cm, am], || [s.ia, turned]) {
+            b |= FLATLINE;
         }
-        if f[2].update(t, s.theta, turned, FLAT_TIME, am) {
-            bits[2] |= FLATLINE;
+        if f[2].update(t, s.theta, FLAT_TIME, [am, 0.0], || [turned, 0.0]) {
+            p |= FLATLINE;
         }
-        let position_ok = bits[2] | bits[3] == 0 && settled & 4 != 0;
-        for k in 0..2 {
-            let other = 1 - k;
-            if !(position_ok && bits[other] == 0 && settled & (1 << other) != 0) {
-                bits[k] &= !(RANGE | RATE);
-            }
+        if (f[0].repeating() || f[1].repeating() || f[2].repeating()) && s.omega_r.is_finite() {
+            self.turned += libm::fabs(l.np * s.omega_r) * l.dt;
         }
-        let mut checks = [0u8; 3];
-        let mut implausible = 0u8;
-        for (k, b) in bits.iter().enumerate() {
-            if *b != 0 {
-                let slot = SLOT_OF[k];
-                checks[slot] |= b;
-                implausible |= 1 << slot;
-            }
+        if a | b | p == 0 {
+            return MotorVerdict::default();
         }
-        // A wrong value is masked; a jump is not (a masked channel restarts the model and
-        // leaves the residuals unevaluable for `lowlevel.gate.recovery_time`).
-        let wrong = |b: u8| b & !RATE != 0;
-        let mut out = *s;
-        if wrong(bits[0]) {
-            out.ia = f64::NAN;
+        let settled = settled();
+        let position_ok = p == 0 && settled & 4 != 0;
+        if !(position_ok && b == 0 && settled & 2 != 0) {
+            a &= !(RANGE | RATE);
         }
-        if wrong(bits[1]) {
-            out.ib = f64::NAN;
+        if !(position_ok && a == 0 && settled & 1 != 0) {
+            b &= !(RANGE | RATE);
         }
-        if wrong(bits[2]) || wrong(bits[3]) {
-            out.theta = f64::NAN;
-            out.omega_r = f64::NAN;
-        }
+        let bit = |x: u8, k: u8| if x != 0 { 1 << k } else { 0 };
+        let wrong = |x: u8| x & !RATE;
         MotorVerdict {
-            sample: out,
-            implausible,
-            checks,
+            implausible: bit(a, 0) | bit(b, 1) | bit(p, 2),
+            checks: [a, b, p],
+            masked: bit(wrong(a), 0) | bit(wrong(b), 1) | bit(wrong(p), 2),
         }
     }
 }
@@ -256,7 +265,7 @@ mod tests {
     fn a_healthy_drive_is_plausible_throughout() {
         let mut p = checks();
         for k in 0..40_000 {
-            let v = p.check(&sample(k), 0b111);
+            let v = p.check(&sample(k), || 0b111);
             assert_eq!(v.implausible, 0, "sample {k}: {:?}", v.checks);
         }
     }
@@ -277,7 +286,7 @@ mod tests {
                 } else {
                     frozen = s;
                 }
-                let v = p.check(&s, 0b111);
+                let v = p.check(&s, || 0b111);
                 if v.implausible != 0 {
                     assert_eq!(v.implausible, 1 << slot, "{name}: only its slot");
                     assert_eq!(v.checks[slot], FLATLINE);
@@ -301,7 +310,7 @@ mod tests {
             if k == 1000 {
                 s.ib += 3.0 * table4().i_max;
             }
-            let v = p.check(&s, 0b111);
+            let v = p.check(&s, || 0b111);
             if v.implausible & 2 != 0 {
                 flagged += 1;
                 assert_ne!(v.checks[1] & RATE, 0);
@@ -320,7 +329,7 @@ mod tests {
                 vd: 1.0,
                 vq: 0.5,
             };
-            assert_eq!(p.check(&s, 0b111).implausible, 0);
+            assert_eq!(p.check(&s, || 0b111).implausible, 0);
         }
     }
 
@@ -330,9 +339,9 @@ mod tests {
         let mut s = sample(0);
         s.ia = 3.0 * table4().i_max;
         // Phase b's sensor is not settled (its debounce counts): a's over-current is real.
-        assert_eq!(p.check(&s, 0b101).implausible, 0);
-        let v = p.check(&s, 0b111);
-        assert_eq!((v.implausible, v.checks[0]), (1, RANGE));
-        assert!(v.sample.ia.is_nan());
+        assert_eq!(p.check(&s, || 0b101).implausible, 0);
+        let v = p.check(&s, || 0b111);
+        assert_eq!((v.implausible, v.checks[0], v.masked), (1, RANGE, 1));
+        assert!(v.apply(&s).ia.is_nan() && v.apply(&s).ib.is_finite());
     }
 }

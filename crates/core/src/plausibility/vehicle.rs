@@ -139,14 +139,45 @@ impl VehicleLimits {
 }
 
 /// What the checks found in one sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct VehicleVerdict {
-    /// The sample with every channel out of range or flat missing (`NaN`).
-    pub sample: VehicleSample,
     /// Implausible channels (bits of [`crate::residual::inputs::channel`]).
     pub implausible: u16,
     /// The checks each channel failed, in channel bit order.
     pub checks: [u8; SENSORS],
+    /// The channels to read as missing: out of range or flat (a wrong value). A jump is not
+    /// masked: the spike filter keeps single spikes out of the residuals, and a masked channel
+    /// is unusable for `gate.recovery_time`.
+    pub masked: u16,
+}
+
+impl VehicleVerdict {
+    /// `s` with the masked channels missing (`NaN`).
+    pub fn apply(&self, s: &VehicleSample) -> VehicleSample {
+        let mut out = *s;
+        let m = |k: usize| self.masked & (1 << k) != 0;
+        for (k, v) in [
+            &mut out.ax,
+            &mut out.ay,
+            &mut out.yaw_rate,
+            &mut out.vx,
+            &mut out.vx_gps,
+            &mut out.steer,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if m(k) {
+                *v = f64::NAN;
+            }
+        }
+        for (i, w) in out.omega.iter_mut().enumerate() {
+            if m(6 + i) {
+                *w = f64::NAN;
+            }
+        }
+        out
+    }
 }
 
 /// The plausibility checks of the vehicle channels.
@@ -163,6 +194,34 @@ fn sensors(s: &VehicleSample) -> [f64; SENSORS] {
         s.ax, s.ay, s.yaw_rate, s.vx, s.vx_gps, s.steer, s.omega[0], s.omega[1], s.omega[2],
         s.omega[3],
     ]
+}
+
+/// The mean of the finite wheel speeds but wheel `skip` (none: `usize::MAX`), rad/s.
+fn wheel_mean(s: &VehicleSample, skip: usize) -> f64 {
+    let (mut sum, mut n) = (0.0, 0.0);
+    for (i, w) in s.omega.iter().enumerate() {
+        if i != skip && w.is_finite() {
+            sum += w;
+            n += 1.0;
+        }
+    }
+    if n > 0.0 { sum / n } else { f64::NAN }
+}
+
+/// The flatline witness of channel `k` (module table), read only while `k` repeats.
+fn witness(l: &VehicleLimits, s: &VehicleSample, k: usize) -> f64 {
+    let v = || wheel_mean(s, usize::MAX) * l.r_eff;
+    match k {
+        0 => v() - s.ax * s.t,
+        1 => {
+            let v = v();
+            v * v * s.steer / l.wheelbase
+        }
+        2 => v() * s.steer / l.wheelbase,
+        3 => v(),
+        6..=9 => wheel_mean(s, k - 6),
+        _ => f64::NAN,
+    }
 }
 
 impl VehiclePlausibility {
@@ -187,80 +246,55 @@ impl VehiclePlausibility {
     /// position sensor can spin its wheel up or lock it faster than any healthy drive.
     pub fn check(&mut self, s: &VehicleSample, drives_in_doubt: u8) -> VehicleVerdict {
         let x = sensors(s);
+        let t = s.t;
         let l = &self.limits;
         let mut checks = [0u8; SENSORS];
-        for (k, c) in checks.iter_mut().enumerate() {
-            let bits = l.channels[k].judge(x[k], s.t, &mut self.last[k]);
-            let rate = self.rate[k].update(bits & RATE != 0, s.t, RATE_HOLD);
-            *c = (bits & !RATE) | if rate { RATE } else { 0 };
+        let mut any = 0u8;
+        let judged = checks
+            .iter_mut()
+            .zip(&x)
+            .zip(l.channels.iter().zip(&mut self.last).zip(&mut self.rate));
+        for ((c, x), ((limits, last), hold)) in judged {
+            let j = limits.judge(*x, t, last);
+            let rate = hold.update(j & RATE != 0, t, RATE_HOLD);
+            *c = (j & RANGE) | if rate { RATE } else { 0 };
+            any |= *c;
         }
-        // Witnesses: the wheels' mean speed (of the finite ones), kinematic yaw and lateral
-        // acceleration from it and the steering angle.
-        let wheel_mean = |skip: usize| {
-            let (mut sum, mut n) = (0.0, 0.0);
-            for (i, w) in s.omega.iter().enumerate() {
-                if i != skip && w.is_finite() {
-                    sum += w;
-                    n += 1.0;
-                }
-            }
-            if n > 0.0 { sum / n } else { f64::NAN }
-        };
-        let v = wheel_mean(usize::MAX) * l.r_eff;
-        let yaw_kin = v * s.steer / l.wheelbase;
-        let witness = [
-            v - s.ax * s.t,
-            v * yaw_kin,
-            yaw_kin,
-            v,
-            f64::NAN,
-            f64::NAN,
-            wheel_mean(0),
-            wheel_mean(1),
-            wheel_mean(2),
-            wheel_mean(3),
-        ];
-        for (k, c) in checks.iter_mut().enumerate() {
-            let judged = l.flat_move[k].is_finite() && (k < 6 || libm::fabs(x[k]) > FLAT_MIN_OMEGA);
-            let flat = self.flat[k].update(s.t, x[k], witness[k], FLAT_TIME, l.flat_move[k]);
-            if judged && flat {
+        let flats = checks
+            .iter_mut()
+            .zip(&x)
+            .zip(l.flat_move.iter().zip(&mut self.flat));
+        for (k, ((c, x), (m, flat))) in flats.enumerate() {
+            // No witness (GPS, steering); a wheel at about zero may be locked or stopped.
+            if m.is_finite()
+                && flat.update(t, *x, FLAT_TIME, [*m, 0.0], || [witness(l, s, k), 0.0])
+                && (k < 6 || libm::fabs(*x) > FLAT_MIN_OMEGA)
+            {
                 *c |= FLATLINE;
+                any |= FLATLINE;
             }
+        }
+        if any == 0 {
+            return VehicleVerdict::default();
         }
         for (i, c) in checks[6..].iter_mut().enumerate() {
             if drives_in_doubt & (1 << i) != 0 {
                 *c &= !(RANGE | RATE);
             }
         }
-        let mut implausible = 0u16;
-        let mut out = *s;
+        let mut v = VehicleVerdict {
+            checks,
+            ..VehicleVerdict::default()
+        };
         for (k, c) in checks.iter().enumerate() {
             if *c != 0 {
-                implausible |= 1 << k;
+                v.implausible |= 1 << k;
             }
-            // A wrong value is masked; a jump is not (the spike filter takes single spikes out
-            // of the residuals, and a masked channel is unusable for `gate.recovery_time`).
             if *c & !RATE != 0 {
-                match k {
-                    0 => out.ax = f64::NAN,
-                    1 => out.ay = f64::NAN,
-                    2 => out.yaw_rate = f64::NAN,
-                    3 => out.vx = f64::NAN,
-                    4 => out.vx_gps = f64::NAN,
-                    5 => out.steer = f64::NAN,
-                    _ => {
-                        if let Some(w) = out.omega.get_mut(k - 6) {
-                            *w = f64::NAN;
-                        }
-                    }
-                }
+                v.masked |= 1 << k;
             }
         }
-        VehicleVerdict {
-            sample: out,
-            implausible,
-            checks,
-        }
+        v
     }
 }
 
@@ -310,7 +344,7 @@ mod tests {
         for k in 0..5000 {
             let v = p.check(&sample(k, None), 0);
             assert_eq!(v.implausible, 0, "sample {k}: {:?}", v.checks);
-            assert_eq!(v.sample, sample(k, None));
+            assert_eq!(v.masked, 0);
         }
     }
 
@@ -326,7 +360,8 @@ mod tests {
             if k >= 1500 {
                 assert_eq!(v.implausible, 1 << 8, "only omega_rl, sample {k}");
                 assert_eq!(v.checks[8], FLATLINE);
-                assert!(v.sample.omega[2].is_nan() && v.sample.omega[1].is_finite());
+                let m = v.apply(&sample(k, Some(2)));
+                assert!(m.omega[2].is_nan() && m.omega[1].is_finite());
             }
         }
         // Frozen at 1 s; the others gain 2 rad/s within 0.4 s at 1.5 m/s² on r_eff ≈ 0.3 m.
@@ -371,7 +406,7 @@ mod tests {
         s.ay = 40.0;
         let v = p.check(&s, 0);
         assert_eq!(v.checks[1] & RANGE, RANGE);
-        assert!(v.sample.ay.is_nan());
+        assert!(v.apply(&s).ay.is_nan());
         // One jump of the yaw rate by 0.5 rad/s: implausible for RATE_HOLD, then not.
         let mut held = 0;
         for k in 1001..1200 {
