@@ -6,6 +6,7 @@
 use libfuzzer_sys::fuzz_target;
 use std::io::Cursor;
 use std::path::Path;
+use std::sync::OnceLock;
 use wheeldiag_logs::RowSource;
 use wheeldiag_logs::can::blf::BlfReader;
 use wheeldiag_logs::can::dbc::Database;
@@ -17,7 +18,13 @@ const DBC: &str = include_str!("../../crates/logs/src/can/robustness_seed.dbc");
 
 fuzz_target!(|data: &[u8]| {
     let _ = Database::parse(data, Path::new("fuzz.dbc"));
-    let Ok(db) = Database::parse(DBC.as_bytes(), Path::new("seed.dbc")) else {
+    // The fixed DBC parsed once: its parse is most of an execution's cost, and it is
+    // fuzzed by the line above.
+    static SEED: OnceLock<Option<Database>> = OnceLock::new();
+    let Some(db) = SEED
+        .get_or_init(|| Database::parse(DBC.as_bytes(), Path::new("seed.dbc")).ok())
+        .clone()
+    else {
         return;
     };
     let bytes = data.to_vec();

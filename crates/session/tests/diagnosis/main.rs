@@ -7,3 +7,4 @@ mod common;
 mod dem;
 mod high;
 mod low;
+mod plausibility;
