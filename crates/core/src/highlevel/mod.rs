@@ -366,21 +366,28 @@ impl HighLevelDiagnoser {
         // and clearing, and what is learnt then alarms for seconds after the fault ended. The
         // rolling radii and the calibrated k_x also hold while any residual is over threshold;
         // the offsets freeze unless the four wheels are alike, a road or load change
-        // ([`mass::common_mode`]); the online k_x and the mass freeze for a fault in a drive's
-        // torque path only: a motor sensor's (a wrong current is a wrong drive torque in
-        // eq. 13) or a drive torque event.
+        // ([`mass::common_mode`]); the online k_x and the mass freeze for a fault in eq. 13's
+        // own inputs only: a drive's torque path (a motor sensor's: a wrong current is a wrong
+        // drive torque; or a drive torque event) or the vehicle speed, every slip's reference
+        // (broad-000988: a stuck `vx` took k_x into its clamp). Both restart from their last
+        // clean values. A `vx` fault moves the four wheels alike, as a road change does, but
+        // once isolated it is no road change: it freezes them even so.
         let high_open = self.events.active().next().is_some();
         let drive_open = self
             .events
             .active()
             .any(|e| matches!(e.fault, HighLevelFault::Target(FaultTarget::MotorTorque(_))));
+        let vx_open = self
+            .events
+            .active()
+            .any(|e| e.fault == HighLevelFault::Target(FaultTarget::Vx));
         let event_open = self.external_hold || high_open;
         let (over, r, th) = (self.out.over, &self.out.values.r, &self.out.thresholds);
         let alike = mass::common_mode(over, r, th);
         self.residuals.hold_radius(over != 0 || event_open);
         self.residuals.freeze_learning(
             event_open && !alike,
-            (self.external_hold || drive_open) && !alike,
+            ((self.external_hold || drive_open) && !alike) || vx_open,
             over == 0 && !event_open,
         );
         self.residuals.hold_mass(over, r, th);

@@ -667,3 +667,42 @@ end = 3.0587
     let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 4.5).collect();
     assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
 }
+
+#[test]
+fn a_stuck_vehicle_speed_is_not_learnt_as_k_x() {
+    // broad-000988: the speed signal freezes from 3.45 s to 5.18 s at 24-27 m/s. Every slip of
+    // eq. (13) takes its reference from it, so the online k_x ran from 0.93 into its clamp
+    // (0.2) while the fault was still `unknown`; when `vx` came back (its flatline masked it
+    // until 5.18 s, then the 1 s recovery), k_x relearnt from 0.2 and r1-r4 alarmed `unknown`
+    // from 6.38 s to 7.71 s.
+    let body = r#"
+[vehicle]
+cg_height = 0.5990
+mass = 1945.84
+rolling_resistance = 0.006454
+yaw_inertia = 3439.4
+[road]
+mu = 0.6917
+[initial]
+vx = 24.3785
+[driver]
+speed = [[0.0, 24.3785], [10.0, 26.8726]]
+steer = [[0.0, 0.0], [1.4230, 0.0], [1.8921, 0.009518], [2.8302, -0.009518], [3.2992, 0.0]]
+[sensors]
+noise = true
+[[fault]]
+target = "sensor.vx"
+kind = "stuck"
+value = 0.0
+start = 3.4472
+end = 5.1792
+"#;
+    let d = diagnose(&drive("broad-000988", 10.0, 1684013828, body));
+    assert!(
+        d.events.iter().any(|e| e.fault == "sensor.vx"),
+        "{:#?}",
+        d.events
+    );
+    let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 6.2).collect();
+    assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
+}
