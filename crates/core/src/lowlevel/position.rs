@@ -241,18 +241,7 @@ mod tests {
     use super::*;
 
     fn ac6() -> MotorModel {
-        MotorModel {
-            r: 8.296e-3,
-            ld: 0.174e-3,
-            lq: 0.293e-3,
-            phi_m: 71.115e-3,
-            np: 4.0,
-            i_max: 500.0,
-            dead_time_voltage: 5.76,
-            dead_time_band: 5.0,
-            v_dc: 288.0,
-            dead_time_declared: true,
-        }
+        crate::motor::params::table4(5.76)
     }
 
     #[test]

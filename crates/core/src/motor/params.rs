@@ -60,3 +60,21 @@ impl MotorModel {
         Ok(())
     }
 }
+
+/// The seed paper's Table 4 motor (AC6 100 kW IPMSM, 288 V) with the dead-time voltage
+/// `dead_time_voltage` (V), for the crate's tests.
+#[cfg(test)]
+pub(crate) fn table4(dead_time_voltage: f64) -> MotorModel {
+    MotorModel {
+        r: 8.296e-3,
+        ld: 0.174e-3,
+        lq: 0.293e-3,
+        phi_m: 71.115e-3,
+        np: 4.0,
+        i_max: 500.0,
+        dead_time_voltage,
+        dead_time_band: 5.0,
+        v_dc: 288.0,
+        dead_time_declared: true,
+    }
+}

@@ -222,20 +222,8 @@ impl MotorPlausibility {
 mod tests {
     use super::*;
 
-    /// The seed paper's Table 4 motor (AC6).
     fn table4() -> MotorModel {
-        MotorModel {
-            r: 8.296e-3,
-            ld: 0.174e-3,
-            lq: 0.293e-3,
-            phi_m: 71.115e-3,
-            np: 4.0,
-            i_max: 500.0,
-            dead_time_voltage: 0.0,
-            dead_time_band: 5.0,
-            v_dc: 288.0,
-            dead_time_declared: true,
-        }
+        crate::motor::params::table4(0.0)
     }
 
     const DT: f64 = 5e-5;
