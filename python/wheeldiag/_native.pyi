@@ -29,7 +29,9 @@ class CampaignError(WheeldiagError):
 
 Event = Dict[str, Any]
 """An event of diagnosis.json: ``fault``, ``tolerable``, ``detected_at``, ``cleared_at``,
-``residuals`` (and ``candidates`` for ``unknown``)."""
+``residuals`` (and ``candidates`` for ``unknown``; ``dem``, the DTC status, where an event
+memory ran; ``plausibility``, the checks that raised it: ``range``, ``rate``, ``flatline``,
+``missing``)."""
 
 Change = Dict[str, Any]
 """An event change of one step: the event's fields plus ``change``: ``"began"`` or
