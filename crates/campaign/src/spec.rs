@@ -463,17 +463,37 @@ pub fn default_magnitude(family: &str, kind: FaultKind) -> Option<Range> {
     }
 }
 
-/// Matches `pattern` (`*` matches any run of characters) against `s`.
+/// Matches `pattern` (`*` matches any run of characters) against `s`, in time linear in
+/// `pattern.len() * s.len()` at worst: on a mismatch it resumes after the last `*` only (a
+/// recursive match of each `*` took exponential time on `motor.****...t_b`, a fuzzer's
+/// campaign file that hung `Campaign::new`).
 pub fn glob(pattern: &str, s: &str) -> bool {
-    match pattern.split_once('*') {
-        None => pattern == s,
-        Some((head, tail)) => {
-            let Some(rest) = s.strip_prefix(head) else {
-                return false;
-            };
-            (0..=rest.len()).any(|i| rest.get(i..).is_some_and(|r| glob(tail, r)))
+    let (p, s) = (pattern.as_bytes(), s.as_bytes());
+    let (mut pi, mut si) = (0, 0);
+    // After the last `*` seen: where the pattern goes on, and where in `s` that `*` ends.
+    let mut resume: Option<(usize, usize)> = None;
+    while si < s.len() {
+        match (p.get(pi), s.get(si)) {
+            (Some(b'*'), _) => {
+                pi += 1;
+                resume = Some((pi, si));
+            }
+            (Some(a), Some(b)) if a == b => {
+                pi += 1;
+                si += 1;
+            }
+            _ => match resume {
+                Some((rp, rs)) => {
+                    pi = rp;
+                    si = rs + 1;
+                    resume = Some((rp, rs + 1));
+                }
+                None => return false,
+            },
         }
     }
+    p.get(pi..)
+        .is_some_and(|rest| rest.iter().all(|c| *c == b'*'))
 }
 
 struct Ctx<'a> {
@@ -1060,6 +1080,8 @@ mod tests {
     #[test]
     fn target_patterns_and_families() {
         assert!(glob("motor.*.torque", "motor.rr.torque"));
+        assert!(glob("*", "") && glob("**", "x") && !glob("x*", "") && glob("a*b*c", "aXbYbc"));
+        assert!(!glob("a*b*c", "aXbYbd") && glob("*_b", "motor.fl.current_b"));
         assert!(!glob("motor.*.torque", "motor.rr.current_a"));
         assert!(glob("sensor.*", "sensor.wheel_speed.fl"));
         assert_eq!(family("motor.fl.current_a"), "motor.W.current_a");
@@ -1075,5 +1097,28 @@ mod tests {
             c.magnitude(FaultTarget::VEHICLE_TARGETS[10], FaultKind::Stuck),
             None
         );
+    }
+
+    #[test]
+    fn a_target_pattern_of_many_stars_is_matched_at_once_not_in_exponential_time() {
+        // fuzz/regressions/campaign_file/many-stars.toml: `motor.` and 41 stars before `t_b`
+        // hung the recursive matcher (more than 10 s per target).
+        let pattern = format!("motor.{}t_b", "*".repeat(41));
+        let hits: Vec<String> = FaultTarget::VEHICLE_TARGETS
+            .iter()
+            .map(|t| t.to_string())
+            .filter(|t| glob(&pattern, t))
+            .collect();
+        assert_eq!(
+            hits,
+            [
+                "motor.fl.current_b",
+                "motor.fr.current_b",
+                "motor.rl.current_b",
+                "motor.rr.current_b"
+            ]
+        );
+        // The recursive matcher would not have finished this within a day.
+        assert!(!glob(&format!("{}x", "*".repeat(60)), &"a".repeat(60)));
     }
 }
