@@ -23,7 +23,13 @@ use std::collections::VecDeque;
 pub(crate) const GAP_PERIODS: f64 = 1.5;
 /// A gap of more missing samples of the clock than this is an error (a damaged time, or logs
 /// that do not belong together): 1000 s at 1 kHz.
+#[cfg(not(fuzzing))]
 pub(crate) const MAX_GAP_ROWS: u64 = 1_000_000;
+/// Under cargo-fuzz (`--cfg fuzzing`) the same paths with a smaller limit: most inputs the
+/// fuzzer makes have a damaged time, and a million gap rows each kept the MDF4 and CAN targets
+/// under 1,000 executions a second, nearly all of it in [`Aligner::emit`].
+#[cfg(fuzzing)]
+pub(crate) const MAX_GAP_ROWS: u64 = 1_000;
 
 /// One source of updates.
 struct Source {

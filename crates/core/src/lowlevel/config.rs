@@ -300,7 +300,7 @@ impl LowLevelConfig {
                 } else {
                     return Err(ConfigError::invalid(name, "must be within (0, 1)"));
                 };
-                let lanes = match name {
+                let lanes = match key {
                     "sequential.phase_drift" => 0..2,
                     "sequential.position_drift" => 2..3,
                     _ => 0..3,
@@ -353,5 +353,22 @@ mod tests {
         );
         assert!(c.set("lowlevel.threshold.c_r", f64::NAN).is_err());
         assert!(c.set("lowlevel.debounce.jump_up", 0.5).is_err());
+    }
+
+    /// The lanes were chosen by the full name, `lowlevel.` included, so every drift key set
+    /// all three: `campaigns/calibrated.toml`'s position drift of 0.4 replaced the phase drift
+    /// of 0.7, and the phase CUSUM summed a braking drive's fault-free envelope (0.67 of its
+    /// threshold) into alarms on all four motors at once.
+    #[test]
+    fn the_position_drift_leaves_the_phase_drift_alone() {
+        let mut c = LowLevelConfig::default();
+        c.set("lowlevel.sequential.phase_drift", 0.7).unwrap();
+        c.set("lowlevel.sequential.position_drift", 0.4).unwrap();
+        assert_eq!(c.sequential.drift, [0.7, 0.7, 0.4]);
+        c.set("lowlevel.sequential.drift", 0.6).unwrap();
+        assert_eq!(c.sequential.drift, [0.6; 3]);
+        c.set("lowlevel.sequential.phase_h", 1.5).unwrap();
+        c.set("lowlevel.sequential.position_h", 0.1).unwrap();
+        assert_eq!(c.sequential.h, [1.5, 1.5, 0.1]);
     }
 }
