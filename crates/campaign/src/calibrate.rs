@@ -26,6 +26,7 @@ use wheeldiag_core::residual::COUNT;
 use wheeldiag_core::sequential::{self, Cusum, SequentialSettings};
 use wheeldiag_core::threshold::ThresholdConstants;
 use wheeldiag_core::{MotorId, MotorSample, VehicleSample};
+use wheeldiag_session::scheme::Scheme;
 use wheeldiag_session::simulate::SimulateConfig;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
 
@@ -280,7 +281,9 @@ fn fault_free_run(
     let p = plan(&c.spec, index, true);
     let text = p.scenario_toml(&c.spec, Some(&c.nominal));
     let cfg = SimulateConfig::from_text(&text, &p.name)?;
-    let mut diagnosis = cfg.diagnosis;
+    // The fits start from the paper's forms, whatever the default scheme: a calibration must
+    // not depend on the table an earlier one wrote.
+    let mut diagnosis = cfg.diagnosis_with(Scheme::Paper)?;
     if let Some(t) = thresholds {
         diagnosis.high.thresholds = t.high.thresholds;
     }
@@ -512,7 +515,8 @@ pub fn calibrate(c: &Campaign, o: &CalibrateOptions) -> Result<Calibration> {
         pool = pool.num_threads(j.max(1));
     }
     let pool = pool.build().map_err(Error::ThreadPool)?;
-    let mut base = SimulateConfig::from_text(&c.scenario(0), "calibrate")?.diagnosis;
+    let mut base =
+        SimulateConfig::from_text(&c.scenario(0), "calibrate")?.diagnosis_with(Scheme::Paper)?;
     let shapes = match o.fit {
         None => None,
         Some(q) => {

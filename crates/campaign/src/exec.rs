@@ -15,6 +15,7 @@ use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_core::{FaultTarget, MotorId, MotorSample, VehicleSample};
 use wheeldiag_session::diagnose_run::{DiagnosisRun, TraceSpec};
 use wheeldiag_session::diagnosis::Event;
+use wheeldiag_session::scheme::Scheme;
 use wheeldiag_session::simulate::SimulateConfig;
 use wheeldiag_sim::run::{MotorTrace, Observer, VehicleTrace};
 use wheeldiag_sim::scenario::ScenarioKind;
@@ -23,31 +24,38 @@ use wheeldiag_sim::scenario::ScenarioKind;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Variant {
-    /// The integrated diagnoser as configured (seed paper section 4).
+    /// The integrated diagnoser as the run configures it (seed paper section 4), with its
+    /// `[diagnosis]` table's threshold scheme ([`Scheme::DEFAULT`] unless it names one).
     Full,
-    /// The same with fixed thresholds at both levels (`threshold.fixed_mode`,
-    /// `lowlevel.threshold.fixed_mode`) instead of the adaptive ones of section 2.7 (the
-    /// position residual, which has no fixed mode, keeps its own).
+    /// The integrated diagnoser with the seed paper's adaptive thresholds of section 2.7 and
+    /// the project's hand-set coefficients (`thresholds = "paper"`).
+    Paper,
+    /// The paper's variant with fixed thresholds at both levels (`threshold.fixed_mode`,
+    /// `lowlevel.threshold.fixed_mode`) instead of the adaptive ones (the position residual,
+    /// which has no fixed mode, keeps its own).
     Fixed,
     /// The high level alone with the wheel residuals r1-r4 only, the prior art the seed paper
-    /// cites as [30, 31]: r5-r12 and the low level (r13, r14 and the position residual) get
-    /// infinite thresholds and never fire.
+    /// cites as [30, 31], on the paper's thresholds: r5-r12 and the low level (r13, r14 and the
+    /// position residual) get infinite thresholds and never fire.
     HighR1R4,
     /// The low level alone: the motor-sensor events as the low level raises them, tolerable
     /// ones counted as diagnoses, without high-level confirmation (derived from the full run).
     LowOnly,
     /// The integrated diagnoser with the thresholds fitted to fault-free data
-    /// (`campaigns/calibrated.toml`, [`crate::calibrated`]) without its sequential test.
+    /// (`thresholds = "calibrated"`: `campaigns/calibrated.toml`, [`Scheme::Calibrated`])
+    /// without its sequential test.
     Calibrated,
     /// The calibrated thresholds with the sequential test (CUSUM on `|r| / th`,
-    /// [`wheeldiag_core::sequential`]) of `campaigns/calibrated.toml` beside them.
+    /// [`wheeldiag_core::sequential`]) of `campaigns/calibrated.toml` beside them
+    /// (`thresholds = "sequential"`).
     Sequential,
 }
 
 impl Variant {
     /// Every variant, in report order.
-    pub const ALL: [Variant; 6] = [
+    pub const ALL: [Variant; 7] = [
         Variant::Full,
+        Variant::Paper,
         Variant::Fixed,
         Variant::HighR1R4,
         Variant::LowOnly,
@@ -59,6 +67,7 @@ impl Variant {
     pub const fn as_str(self) -> &'static str {
         match self {
             Variant::Full => "full",
+            Variant::Paper => "paper",
             Variant::Fixed => "fixed",
             Variant::HighR1R4 => "high-r1-r4",
             Variant::LowOnly => "low-only",
@@ -70,7 +79,8 @@ impl Variant {
     /// A one-line description for the report.
     pub const fn describe(self) -> &'static str {
         match self {
-            Variant::Full => "integrated diagnoser, adaptive thresholds (seed paper)",
+            Variant::Full => "integrated diagnoser as configured (its threshold scheme)",
+            Variant::Paper => "integrated diagnoser, adaptive thresholds (seed paper)",
             Variant::Fixed => "integrated diagnoser, fixed thresholds",
             Variant::HighR1R4 => "high level alone, r1-r4 only (prior art [30,31])",
             Variant::LowOnly => "low level alone, no high-level confirmation",
@@ -81,11 +91,25 @@ impl Variant {
         }
     }
 
-    /// The diagnoser settings of this variant, from the run's own (`None`: derived, not run).
-    pub fn config(self, base: &DiagnoserConfig) -> Option<DiagnoserConfig> {
-        let mut c = *base;
+    /// The threshold scheme this variant forces over the run's own (`None`: the run's).
+    pub const fn scheme(self) -> Option<Scheme> {
         match self {
-            Variant::Full => {}
+            Variant::Full | Variant::LowOnly => None,
+            Variant::Paper | Variant::Fixed | Variant::HighR1R4 => Some(Scheme::Paper),
+            Variant::Calibrated => Some(Scheme::Calibrated),
+            Variant::Sequential => Some(Scheme::Sequential),
+        }
+    }
+
+    /// The diagnoser settings of this variant for the run `cfg` (`None`: derived, not run, or
+    /// its scheme does not apply).
+    pub fn config(self, cfg: &SimulateConfig) -> Option<DiagnoserConfig> {
+        let mut c = match self.scheme() {
+            None => cfg.diagnosis,
+            Some(s) => cfg.diagnosis_with(s).ok()?,
+        };
+        match self {
+            Variant::Full | Variant::Paper | Variant::Calibrated | Variant::Sequential => {}
             Variant::Fixed => {
                 c.high.fixed_thresholds = true;
                 c.low.fixed_threshold = true;
@@ -100,9 +124,6 @@ impl Variant {
                 c.low.position_v0 = f64::INFINITY;
             }
             Variant::LowOnly => return None,
-            // The built-in table is checked by a test; a broken one leaves the variant out.
-            Variant::Calibrated => c = crate::calibrated::apply(base, false).ok()?,
-            Variant::Sequential => c = crate::calibrated::apply(base, true).ok()?,
         }
         Some(c)
     }
@@ -300,20 +321,32 @@ pub fn diagnose_variants(
         motor_stride: u64::from(s.rates.motor_steps_per_vehicle_sample()),
         traces: false,
     };
-    let mut run_variants: Vec<Variant> = variants
+    let mut run_variants: Vec<(Variant, DiagnoserConfig)> = variants
         .iter()
-        .copied()
-        .filter(|v| v.config(&cfg.diagnosis).is_some())
+        .filter_map(|v| Some((*v, v.config(&cfg)?)))
         .collect();
-    if variants.contains(&Variant::LowOnly) && !run_variants.contains(&Variant::Full) {
-        run_variants.insert(0, Variant::Full);
+    if variants.contains(&Variant::LowOnly)
+        && !run_variants.iter().any(|(v, _)| *v == Variant::Full)
+    {
+        run_variants.insert(0, (Variant::Full, cfg.diagnosis));
     }
+    // Variants of the same settings (`full` is one of the schemes' variants) are diagnosed once.
+    let mut configs: Vec<DiagnoserConfig> = Vec::new();
+    let slot: Vec<usize> = run_variants
+        .iter()
+        .map(|(_, c)| {
+            configs.iter().position(|d| d == c).unwrap_or_else(|| {
+                configs.push(*c);
+                configs.len() - 1
+            })
+        })
+        .collect();
     let mut multi = Multi {
-        runs: run_variants
+        runs: configs
             .iter()
-            .map(|v| {
+            .map(|c| {
                 let c = SimulateConfig {
-                    diagnosis: v.config(&cfg.diagnosis).unwrap_or(cfg.diagnosis),
+                    diagnosis: *c,
                     ..cfg.clone()
                 };
                 c.diagnosis_run(&trace)
@@ -325,11 +358,18 @@ pub fn diagnose_variants(
     if let Some(e) = multi.error.take() {
         return Err(e.into());
     }
-    let mut out = BTreeMap::new();
-    for (v, d) in run_variants.iter().zip(multi.runs.iter_mut()) {
+    let mut events = Vec::with_capacity(configs.len());
+    for d in multi.runs.iter_mut() {
         let file =
             wheeldiag_session::diagnosis::DiagnosisFile::new(&s.name, s.duration, d.finish()?);
-        out.insert(v.as_str().to_string(), file.events);
+        events.push(file.events);
+    }
+    let mut out = BTreeMap::new();
+    for ((v, _), i) in run_variants.iter().zip(slot) {
+        out.insert(
+            v.as_str().to_string(),
+            events.get(i).cloned().unwrap_or_default(),
+        );
     }
     if variants.contains(&Variant::LowOnly) {
         let low = out
@@ -444,13 +484,26 @@ mod tests {
         assert!("4/3".parse::<Shard>().is_err());
     }
 
+    /// A vehicle scenario with a `[diagnosis]` table of `extra` (TOML lines).
+    fn scenario(extra: &str) -> SimulateConfig {
+        let text = format!(
+            "name = \"v\"\nduration = 1.0\n[vehicle]\npreset = \"e-class-sedan\"\n\
+             [motor]\npreset = \"ac6-100kw-ipmsm\"\n[driver]\nthrottle = 0.2\n\
+             [diagnosis]\n\"debounce.heal_time\" = 0.07\n{extra}\n"
+        );
+        SimulateConfig::from_text(&text, "v.toml").unwrap()
+    }
+
     #[test]
     fn variants_change_only_what_they_say() {
-        let base = DiagnoserConfig::default();
-        assert_eq!(Variant::Full.config(&base), Some(base));
-        let f = Variant::Fixed.config(&base).unwrap();
+        let cfg = scenario("thresholds = \"paper\"");
+        let base = cfg.diagnosis;
+        assert_eq!(base.high.debounce.heal_time, 0.07);
+        assert_eq!(Variant::Full.config(&cfg), Some(base));
+        assert_eq!(Variant::Paper.config(&cfg), Some(base));
+        let f = Variant::Fixed.config(&cfg).unwrap();
         assert!(f.high.fixed_thresholds && f.low.fixed_threshold);
-        let h = Variant::HighR1R4.config(&base).unwrap();
+        let h = Variant::HighR1R4.config(&cfg).unwrap();
         assert!(h.low.fixed.is_infinite() && h.low.position_v0.is_infinite());
         assert_eq!(h.high.thresholds[..4], base.high.thresholds[..4]);
         assert!(
@@ -458,12 +511,34 @@ mod tests {
                 .iter()
                 .all(|t| t.c0.is_infinite() && t.fixed.is_infinite())
         );
-        assert_eq!(Variant::LowOnly.config(&base), None);
-        let c = Variant::Calibrated.config(&base).unwrap();
+        assert_eq!(Variant::LowOnly.config(&cfg), None);
+        let c = Variant::Calibrated.config(&cfg).unwrap();
         assert_ne!(c.high.thresholds, base.high.thresholds);
         assert_eq!(
             (c.high.residual, c.high.fixed_thresholds),
             (base.high.residual, false)
         );
+        // The scenario's other keys hold in every scheme.
+        assert_eq!(c.high.debounce.heal_time, 0.07);
+        let s = Variant::Sequential.config(&cfg).unwrap();
+        assert!(s.high.sequential.any() && !c.high.sequential.any());
+        assert_eq!(s.high.thresholds, c.high.thresholds);
+    }
+
+    #[test]
+    fn full_is_the_scenarios_own_scheme_and_the_paper_variant_is_always_the_papers() {
+        let default = scenario("");
+        assert_eq!(default.scheme, Scheme::DEFAULT);
+        let paper = scenario("thresholds = \"paper\"");
+        assert_eq!(
+            Variant::Paper.config(&default),
+            Variant::Full.config(&paper)
+        );
+        for s in Scheme::ALL {
+            let cfg = scenario(&format!("thresholds = \"{}\"", s.name()));
+            assert_eq!(cfg.scheme, s);
+            assert_eq!(Some(cfg.diagnosis), Variant::Full.config(&cfg));
+            assert_eq!(cfg.diagnosis_with(s).unwrap(), cfg.diagnosis);
+        }
     }
 }

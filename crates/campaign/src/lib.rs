@@ -4,8 +4,8 @@
 //! `metrics.json` ([`metrics`], by the session's scoring rules) and shown in `index.html`
 //! ([`html`], figures drawn by `wheeldiag_report::plot`). `--shard K/N` runs one slice,
 //! [`merge`] combines slices; [`calibrate`] chooses thresholds from fault-free runs (their
-//! shapes fitted by [`fit`]), and [`calibrated`] holds the table it chose that `--baseline`
-//! runs as the `calibrated` variant. Arguments
+//! shapes fitted by [`fit`]); the table it chose is built into `wheeldiag_session::scheme`,
+//! which `--baseline` runs as the `calibrated` and `sequential` variants. Arguments
 //! and the progress bar are the binary's: [`exec::execute`] reports through [`exec::Progress`].
 //!
 //! The output folder holds `campaign.toml` (the campaign file as given), `runs.jsonl` (one
@@ -13,7 +13,6 @@
 //! and `worst/NAME.toml` (the worst runs as scenario files, for `wheeldiag simulate`).
 
 pub mod calibrate;
-pub mod calibrated;
 mod error;
 pub mod exec;
 pub mod fit;

@@ -33,14 +33,10 @@ const FAULT_FROM: f64 = 1.3;
 fn prepare(
     fault: Injected,
     expect: Option<FaultTarget>,
+    config: HighLevelConfig,
 ) -> (HighLevelDiagnoser, Vec<VehicleSample>) {
     let samples = generate(WARM_UP + TIMED, fault, FAULT_FROM);
-    let mut d = HighLevelDiagnoser::new(
-        VehicleModelParams::default(),
-        HighLevelConfig::default(),
-        DT,
-    )
-    .unwrap();
+    let mut d = HighLevelDiagnoser::new(VehicleModelParams::default(), config, DT).unwrap();
     let (warm, timed) = samples.split_at(WARM_UP);
     for s in warm {
         d.step(s);
@@ -61,7 +57,11 @@ fn prepare(
 }
 
 fn run(b: Bencher, fault: Injected, expect: Option<FaultTarget>) {
-    let (start, samples) = prepare(fault, expect);
+    run_with(b, fault, expect, HighLevelConfig::default());
+}
+
+fn run_with(b: Bencher, fault: Injected, expect: Option<FaultTarget>, config: HighLevelConfig) {
+    let (start, samples) = prepare(fault, expect, config);
     let mut d = start.clone();
     let mut k = 0usize;
     b.bench_local(|| {
@@ -79,6 +79,17 @@ fn run(b: Bencher, fault: Injected, expect: Option<FaultTarget>) {
 #[divan::bench(sample_count = 200, sample_size = 2000)]
 fn fault_free(b: Bencher) {
     run(b, Injected::None, None);
+}
+
+/// The same with the sequential test (`wheeldiag_core::sequential`, a CUSUM per residual) on
+/// all twelve residuals, as the default `sequential` threshold scheme runs it.
+#[divan::bench(sample_count = 200, sample_size = 2000)]
+fn fault_free_sequential(b: Bencher) {
+    let mut c = HighLevelConfig::default();
+    c.set("sequential.drift", 0.5).unwrap();
+    c.set("sequential.r1-r12.h", 0.1).unwrap();
+    assert!(c.sequential.any());
+    run_with(b, Injected::None, None, c);
 }
 
 /// The same drive with a front-left wheel-speed offset of 1 km/h from t = 1.3 s: the fault is

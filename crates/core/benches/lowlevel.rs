@@ -91,8 +91,11 @@ fn stream(offset_a: f64) -> Vec<MotorSample> {
 
 /// A diagnoser that has run over the stream twice (settled; an event of a fault confirmed).
 fn warmed_up(samples: &[MotorSample]) -> LowLevelDiagnoser {
-    let mut d =
-        LowLevelDiagnoser::new(MotorId::Bench, model(), LowLevelConfig::default(), DT).unwrap();
+    warmed_up_with(samples, LowLevelConfig::default())
+}
+
+fn warmed_up_with(samples: &[MotorSample], config: LowLevelConfig) -> LowLevelDiagnoser {
+    let mut d = LowLevelDiagnoser::new(MotorId::Bench, model(), config, DT).unwrap();
     for s in samples.iter().chain(samples) {
         d.step(s);
     }
@@ -103,6 +106,33 @@ fn warmed_up(samples: &[MotorSample]) -> LowLevelDiagnoser {
 fn step_one_motor(bencher: Bencher) {
     let samples = stream(0.0);
     let mut d = warmed_up(&samples);
+    assert!(
+        d.output().flags == 0 && d.confirmed().is_none(),
+        "fault-free stream flags"
+    );
+    let mut k = 0usize;
+    bencher.bench_local(|| {
+        let s = &samples[k % N];
+        k += 1;
+        black_box(d.step(black_box(s)).flags)
+    });
+}
+
+/// Fault-free, with the sequential test (CUSUM on the envelopes and `|r_θ|` over their
+/// thresholds) as the default `sequential` threshold scheme runs it.
+#[divan::bench]
+fn step_one_motor_sequential(bencher: Bencher) {
+    let samples = stream(0.0);
+    let mut c = LowLevelConfig::default();
+    for (k, v) in [
+        ("lowlevel.sequential.phase_drift", 0.7),
+        ("lowlevel.sequential.phase_h", 1.3),
+        ("lowlevel.sequential.position_drift", 0.4),
+        ("lowlevel.sequential.position_h", 0.1),
+    ] {
+        c.set(k, v).unwrap();
+    }
+    let mut d = warmed_up_with(&samples, c);
     assert!(
         d.output().flags == 0 && d.confirmed().is_none(),
         "fault-free stream flags"

@@ -7,6 +7,7 @@ use crate::params::{MotorSetup, VehicleSetup};
 use std::path::Path;
 use wheeldiag_core::integrated::DiagnoserConfig;
 use wheeldiag_session::diagnose_run::{configure, motor_model, recording_motor_model};
+use wheeldiag_session::scheme::Scheme;
 use wheeldiag_sim::drive::MotorParams;
 use wheeldiag_sim::preset::PresetKind;
 use wheeldiag_sim::scenario::{Meta, ParkConvention, PresetChoice, Rates, parse_meta};
@@ -56,7 +57,8 @@ fn choice(name: &str) -> PresetChoice {
 
 impl Defaults {
     /// The defaults of a parsed `meta.toml` (`None`: the presets [`VEHICLE_PRESET`],
-    /// [`MOTOR_PRESET`] with the motor preset's inverter, the default rates and settings).
+    /// [`MOTOR_PRESET`] with the motor preset's inverter, the default rates and settings, the
+    /// default threshold scheme).
     /// `origin` names the file in errors.
     pub fn from_meta(meta: Option<(&Meta, &Path)>) -> Result<Self> {
         let origin = meta.map(|(_, p)| p.to_path_buf()).unwrap_or_default();
@@ -96,7 +98,10 @@ impl Defaults {
                     m.rates.unwrap_or_default(),
                 )
             }
-            None => (motor_model(&motor), Rates::default()),
+            None => {
+                config = Scheme::DEFAULT.apply(&config).map_err(bad)?;
+                (motor_model(&motor), Rates::default())
+            }
         };
         Ok(Defaults {
             motor: MotorSetup {

@@ -309,6 +309,30 @@ pub fn motor_params(s: &MotorSetup) -> Vec<Param> {
             "AUTOSAR jump to 0 of the debounce counter on the first absence of evidence",
             d.jump_down,
         ),
+        real(
+            "lowlevel.sequential.phase_drift",
+            Unit::ONE,
+            "drift of the CUSUM on the r13, r14 envelopes over their threshold (share of it)",
+            c.sequential.drift[0],
+        ),
+        real(
+            "lowlevel.sequential.phase_h",
+            Unit::S,
+            "decision threshold of the r13, r14 CUSUM (0: no sequential test)",
+            c.sequential.h[0],
+        ),
+        real(
+            "lowlevel.sequential.position_drift",
+            Unit::ONE,
+            "drift of the CUSUM on |r_theta| over its threshold (share of it)",
+            c.sequential.drift[2],
+        ),
+        real(
+            "lowlevel.sequential.position_h",
+            Unit::S,
+            "decision threshold of the |r_theta| CUSUM (0: no sequential test)",
+            c.sequential.h[2],
+        ),
     ]
 }
 
@@ -718,6 +742,22 @@ pub fn vehicle_params(s: &VehicleSetup) -> Vec<Param> {
             ));
         }
     }
+    let seq = &c.sequential;
+    for (j, (drift, h)) in seq.drift.iter().zip(&seq.h).enumerate() {
+        let n = j + 1;
+        p.push(real(
+            format!("sequential.r{n}.drift"),
+            Unit::ONE,
+            format!("drift of the CUSUM on |r{n}| over its threshold (share of it)"),
+            *drift,
+        ));
+        p.push(real(
+            format!("sequential.r{n}.h"),
+            Unit::S,
+            format!("decision threshold of r{n}'s CUSUM (0: no sequential test)"),
+            *h,
+        ));
+    }
     p
 }
 
@@ -888,7 +928,7 @@ mod tests {
             names.dedup();
             assert_eq!(names.len(), n, "duplicate parameter names");
         }
-        assert_eq!(pv.len(), 1 + 25 + 34 + 4 + 12 * 11);
+        assert_eq!(pv.len(), 1 + 25 + 34 + 4 + 12 * 11 + 12 * 2);
         let _ = UnitKind::Motor;
     }
 

@@ -6,6 +6,7 @@
 use crate::collect::motor_slot;
 use crate::dem::{PassLog, event_memory, log_mask};
 use crate::diagnosis::{Event, EventMemory};
+use crate::scheme::Scheme;
 use crate::table::Table;
 use crate::{ErrorKind, Result, SettingError};
 use std::path::Path;
@@ -140,20 +141,45 @@ pub fn recording_motor_model(m: &MotorParams, inverter: &Inverter) -> MotorModel
     model
 }
 
-/// Applies a scenario's (or recording's) `[diagnosis]` table: `model.NAME` overrides a nominal
-/// vehicle parameter, `lowlevel.*` a low-level setting, every other key a high-level setting
-/// (names in the documentation of `wheeldiag_core::highlevel::config` and
-/// `wheeldiag_core::lowlevel::config`). Booleans count as 1/0. Errors name the key and its line.
+/// Applies a scenario's (or recording's) `[diagnosis]` table: first its threshold scheme
+/// (`thresholds = "NAME"`, [`crate::scheme`]; [`Scheme::DEFAULT`] if it names none), then
+/// `model.NAME` overrides a nominal vehicle parameter, `lowlevel.*` a low-level setting, every
+/// other key a high-level setting (names in the documentation of
+/// `wheeldiag_core::highlevel::config` and `wheeldiag_core::lowlevel::config`), whatever their
+/// order. Booleans count as 1/0. Errors name the key and its line. Returns the scheme.
 pub fn configure(
     model: &mut VehicleModelParams,
     config: &mut DiagnoserConfig,
     overrides: &[Override],
-) -> Result<(), SettingError> {
+) -> Result<Scheme, SettingError> {
+    configure_with(model, config, overrides, None)
+}
+
+/// [`configure`] with the scheme `forced` in place of the table's own (a campaign's variants).
+pub fn configure_with(
+    model: &mut VehicleModelParams,
+    config: &mut DiagnoserConfig,
+    overrides: &[Override],
+    forced: Option<Scheme>,
+) -> Result<Scheme, SettingError> {
     let mut flat: Vec<Override> = Vec::with_capacity(overrides.len());
     for o in overrides {
         flatten(&o.key, &o.value, o.line, &mut flat);
     }
-    for o in &flat {
+    let mut scheme = Scheme::DEFAULT;
+    if let Some(o) = flat.iter().find(|o| o.key == crate::scheme::KEY) {
+        scheme = o
+            .value
+            .as_str()
+            .and_then(Scheme::from_name)
+            .ok_or_else(|| SettingError::NotAScheme {
+                line: o.line,
+                value: o.value.clone(),
+            })?;
+    }
+    let scheme = forced.unwrap_or(scheme);
+    *config = scheme.apply(config).map_err(SettingError::Table)?;
+    for o in flat.iter().filter(|o| o.key != crate::scheme::KEY) {
         let value = match &o.value {
             toml::Value::Float(x) => *x,
             toml::Value::Integer(i) => *i as f64,
@@ -177,7 +203,7 @@ pub fn configure(
         })?;
     }
     model.validate().map_err(SettingError::Model)?;
-    Ok(())
+    Ok(scheme)
 }
 
 /// A sub-table of `[diagnosis]` (`[diagnosis.dem]`) as dotted keys (`dem.aging_cycles`).

@@ -257,6 +257,19 @@ pub enum SettingError {
     /// The nominal vehicle model, once every `model.*` setting is applied, is not valid.
     #[error("diagnosis model: {0}")]
     Model(ConfigError),
+    /// `thresholds` names no scheme ([`crate::scheme`]).
+    #[error(
+        "line {line}: `diagnosis.thresholds`: expected \"paper\", \"calibrated\" or \"sequential\", got {value}"
+    )]
+    NotAScheme {
+        /// 1-based line.
+        line: usize,
+        /// The value found.
+        value: toml::Value,
+    },
+    /// The built-in table of the calibrated schemes does not apply (a broken build).
+    #[error("{0}")]
+    Table(String),
 }
 
 /// What is wrong with a `--map` entry.

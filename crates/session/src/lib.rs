@@ -10,6 +10,8 @@
 //! - [`diagnose_run`]: the session itself, [`diagnose_run::DiagnosisRun`], fed sample by
 //!   sample, with its residual traces and events; the `[diagnosis]` settings
 //!   ([`diagnose_run::configure`]);
+//! - [`scheme`]: the threshold schemes a `[diagnosis]` table chooses from (`thresholds =
+//!   "paper" | "calibrated" | "sequential"`) and the built-in calibrated table;
 //! - [`collect`]: the run observer writing the traces and the recording, keeping plot columns;
 //! - [`replay`]: a recording's logs merged by time into live sample order, each log on its own
 //!   thread (motor low levels there too: [`replay::MotorLane`]); each log a file or columns in
@@ -36,6 +38,7 @@ pub mod memory;
 pub mod output;
 pub mod record;
 pub mod replay;
+pub mod scheme;
 pub mod score;
 pub mod simulate;
 pub mod stream;

@@ -6,6 +6,7 @@ use crate::collect::Collector;
 use crate::diagnose_run::{DiagnosisRun, TraceSpec};
 use crate::diagnosis::DiagnosisFile;
 use crate::output::OutputDir;
+use crate::scheme::Scheme;
 use crate::{BoxError, ErrorKind, Result};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -38,6 +39,8 @@ pub struct SimulateConfig {
     pub motor_model: MotorModel,
     /// The diagnoser's settings (`[diagnosis]`).
     pub diagnosis: DiagnoserConfig,
+    /// The threshold scheme they were built on (`[diagnosis] thresholds`).
+    pub scheme: Scheme,
 }
 
 /// Draws the figures of a finished run into its output folder `dir`; returns the files
@@ -115,22 +118,42 @@ impl SimulateConfig {
         }
     }
 
+    /// The diagnoser's settings with the threshold scheme `scheme` in place of the scenario's
+    /// (its other `[diagnosis]` keys applied over it as usual): a campaign's variants.
+    pub fn diagnosis_with(&self, scheme: Scheme) -> Result<DiagnoserConfig> {
+        let mut model =
+            wheeldiag_sim::nominal::vehicle_model(&self.setup.vehicle, &self.setup.motor);
+        let mut diagnosis = DiagnoserConfig::default();
+        crate::diagnose_run::configure_with(
+            &mut model,
+            &mut diagnosis,
+            &self.scenario.diagnosis,
+            Some(scheme),
+        )
+        .map_err(|error| ErrorKind::Settings {
+            origin: self.path.display().to_string(),
+            error,
+        })?;
+        Ok(diagnosis)
+    }
+
     /// A configuration from a scenario's text (no file): output `out/NAME`, no recording, plots.
     pub fn from_text(text: &str, origin: &str) -> Result<Self> {
         let (scenario, setup) = scenario_from_text(text, origin)?;
         let out = PathBuf::from("out").join(&scenario.name);
         let mut model = wheeldiag_sim::nominal::vehicle_model(&setup.vehicle, &setup.motor);
         let mut diagnosis = DiagnoserConfig::default();
-        crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis).map_err(
-            |error| ErrorKind::Settings {
-                origin: origin.to_string(),
-                error,
-            },
-        )?;
+        let scheme =
+            crate::diagnose_run::configure(&mut model, &mut diagnosis, &scenario.diagnosis)
+                .map_err(|error| ErrorKind::Settings {
+                    origin: origin.to_string(),
+                    error,
+                })?;
         Ok(SimulateConfig {
             motor_model: crate::diagnose_run::motor_model(&setup.motor),
             model,
             diagnosis,
+            scheme,
             path: PathBuf::from(origin),
             scenario,
             setup,

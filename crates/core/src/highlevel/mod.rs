@@ -135,6 +135,8 @@ pub struct HighLevelDiagnoser {
     drives_in_doubt: u8,
     /// Another part of the diagnoser has a fault open ([`HighLevelDiagnoser::hold_learning`]).
     external_hold: bool,
+    /// The online `k_x` was frozen in the last step.
+    kx_frozen: bool,
     out: HighLevelOutput,
 }
 
@@ -240,6 +242,7 @@ impl HighLevelDiagnoser {
             slot_checks: [0; SLOTS],
             drives_in_doubt: 0,
             external_hold: false,
+            kx_frozen: false,
             out: HighLevelOutput {
                 t: 0.0,
                 values: ResidualValues::default(),
@@ -381,15 +384,21 @@ impl HighLevelDiagnoser {
             .events
             .active()
             .any(|e| e.fault == HighLevelFault::Target(FaultTarget::Vx));
+
         let event_open = self.external_hold || high_open;
         let (over, r, th) = (self.out.over, &self.out.values.r, &self.out.thresholds);
         let alike = mass::common_mode(over, r, th);
         self.residuals.hold_radius(over != 0 || event_open);
-        self.residuals.freeze_learning(
-            event_open && !alike,
-            ((self.external_hold || drive_open) && !alike) || vx_open,
-            over == 0 && !event_open,
-        );
+        // A freeze outlasts its cause while residuals stay over threshold: a wheel that a
+        // misled controller spun up is still spinning when the sensor event clears
+        // (broad-000442: r2 at 1,000 rad/s² for a second after a current dropout), and a k_x
+        // learnt from it took the four wheels' r1-r4 to a common offset.
+        let freeze_kx = ((self.external_hold || drive_open) && !alike)
+            || vx_open
+            || (self.kx_frozen && over != 0 && !alike);
+        self.kx_frozen = freeze_kx;
+        self.residuals
+            .freeze_learning(event_open && !alike, freeze_kx, over == 0 && !event_open);
         self.residuals.hold_mass(over, r, th);
         let out = &mut self.out;
         out.t = s.t;

@@ -16,6 +16,10 @@ vx = 5.5556
 [driver]
 throttle = 0.2
 
+# The paper's thresholds, which figure 5's torque loss at 20 km/h was tuned against.
+[diagnosis]
+thresholds = "paper"
+
 [diagnosis.dem]
 confirmation_cycles = 2
 healing_cycles = 1

@@ -9,7 +9,8 @@
 //!   of its Table 2 column (as the diagnoser holds it) and no other;
 //! - the online `k_x` (eq. 13) converges to the value the plant's Magic Formula implies.
 //!
-//! The residual trace (`residuals.csv` columns, kept in memory) is read from
+//! The scenarios use the paper's thresholds (`drive`) unless they name a scheme. The residual
+//! trace (`residuals.csv` columns, kept in memory) is read from
 //! `MemoryRun.collector.diagnosis`. The scenarios start at 2 s at the earliest: the diagnoser
 //! evaluates its residuals from `gate.recovery_time` (1 s) on.
 
@@ -21,8 +22,17 @@ use wheeldiag_core::residual::{NAMES, R1_R4, R9_R12};
 use wheeldiag_core::vehicle::VehicleModelParams;
 use wheeldiag_session::simulate::MemoryRun;
 
-/// A scenario text: `name`, `duration` (s), `seed`, then TOML tables.
+/// A scenario text: `name`, `duration` (s), `seed`, then TOML tables; with the seed paper's
+/// thresholds (`thresholds = "paper"`) unless `body` names a scheme: these tests measure the
+/// section-2 residuals against the thresholds of section 2.7 they were written for.
 fn drive(name: &str, duration: f64, seed: u64, body: &str) -> String {
+    let body = if body.contains("thresholds = ") {
+        body.to_string()
+    } else if body.contains("[diagnosis]\n") {
+        body.replacen("[diagnosis]\n", "[diagnosis]\nthresholds = \"paper\"\n", 1)
+    } else {
+        format!("{body}\n[diagnosis]\nthresholds = \"paper\"")
+    };
     format!("name = \"{name}\"\nduration = {duration}\nseed = {seed}\n{body}\n")
 }
 
@@ -575,16 +585,6 @@ fn the_matrix_of_the_diagnoser_is_table_2() {
     assert_eq!(*d.matrix(), TABLE2);
 }
 
-/// The `[diagnosis]` table of `campaigns/calibrated.toml` (thresholds fitted by
-/// `wheeldiag calibrate --fit`), comments dropped.
-fn calibrated_table() -> String {
-    let text = repo_scenario("campaigns/calibrated.toml");
-    text.lines()
-        .filter(|l| !l.trim_start().starts_with('#'))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
 #[test]
 fn a_wheel_speed_offset_that_ended_is_not_learnt_as_a_rolling_radius() {
     // wide-000255: a 4.4 rad/s offset on the rear-right wheel speed from 3.1 s to 5.9 s. Its
@@ -605,6 +605,9 @@ throttle = [[0.0, 0.00106], [4.163, 0.00106], [4.363, -0.20095]]
 steer = { sine = { amplitude = -0.03685, frequency = 0.27566, start = 5.831 } }
 [sensors]
 noise = true
+# The whole of campaigns/calibrated.toml: the fitted thresholds and the sequential test.
+[diagnosis]
+thresholds = "sequential"
 [[fault]]
 target = "sensor.wheel_speed.rr"
 kind = "offset"
@@ -612,11 +615,7 @@ value = 4.4487
 start = 3.0845
 end = 5.9245
 "#;
-    let text = format!(
-        "{}\n{}\n",
-        drive("wide-000255", 12.0, 3611520567, body),
-        calibrated_table()
-    );
+    let text = drive("wide-000255", 12.0, 3611520567, body);
     let d = diagnose(&text);
     let found = answer(&d, 3.0845, 5.9245).map(|e| e.fault.clone());
     assert!(found.is_some(), "the offset is detected: {:#?}", d.events);
@@ -644,6 +643,9 @@ vx = 5.3305
 speed = [[0.0, 5.3305], [10.0, 3.4165]]
 [sensors]
 noise = true
+# The whole of campaigns/calibrated.toml: the fitted thresholds and the sequential test.
+[diagnosis]
+thresholds = "sequential"
 [[fault]]
 target = "motor.rr.current_a"
 kind = "dropout"
@@ -651,11 +653,7 @@ value = 0.0
 start = 2.2315
 end = 3.0587
 "#;
-    let text = format!(
-        "{}\n{}\n",
-        drive("broad-000269", 10.0, 1140933455, body),
-        calibrated_table()
-    );
+    let text = drive("broad-000269", 10.0, 1140933455, body);
     let d = diagnose(&text);
     let found = answer(&d, 2.2315, 3.0587).map(|e| e.fault.clone());
     assert_eq!(
@@ -705,4 +703,57 @@ end = 5.1792
     );
     let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 6.2).collect();
     assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
+}
+
+#[test]
+fn a_wheel_spun_up_by_a_current_dropout_is_not_learnt_as_k_x() {
+    // broad-000442: phase a of the front-right drive drops out from 3.93 s to 6.19 s at 28 m/s;
+    // the misled current loop spins the wheel, whose r2 stays near 1,000 rad/s² for a second
+    // after the low level's event cleared (6.35 s). The k_x freeze ended with the event, k_x
+    // learnt the spinning wheel (0.93 to 0.39), and the four wheels' common offset raised
+    // `sensor.wheel_speed.fr` at 7.9 s. The freeze now lasts while residuals stay over
+    // threshold.
+    let body = r#"
+[vehicle]
+cg_height = 0.5831
+mass = 1785.82
+rolling_resistance = 0.005482
+yaw_inertia = 3661.09
+[road]
+mu = 0.5263
+[initial]
+vx = 27.8413
+[driver]
+throttle = [[0.0, 0.35845], [4.93372, 0.35845], [5.13372, 0.21070]]
+[sensors]
+noise = true
+[diagnosis]
+thresholds = "sequential"
+[[fault]]
+target = "motor.fr.current_a"
+kind = "dropout"
+value = 0.0
+start = 3.9285
+end = 6.1883
+"#;
+    let r = run(&drive("broad-000442", 10.0, 3367295979, body));
+    let d = &r.diagnosis;
+    assert!(
+        d.events.iter().any(|e| e.fault == "motor.fr.current_a"),
+        "{:#?}",
+        d.events
+    );
+    let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 7.19).collect();
+    assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
+    let t = column(&r, "t");
+    let kx = column(&r, "kx");
+    let at = |s: f64| kx[t.iter().position(|x| *x >= s).unwrap()];
+    let before = at(3.9);
+    for s in [6.5, 7.0, 7.5, 8.0, 9.0] {
+        assert!(
+            (at(s) / before - 1.0).abs() < 0.05,
+            "k_x {} at {s} s against {before} before the fault",
+            at(s)
+        );
+    }
 }
