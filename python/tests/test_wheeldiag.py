@@ -326,11 +326,15 @@ def test_streaming_equals_batch_sample_for_sample_on_a_bench(bench_rec, cli):
         if not all(same(float(a), float(b)) for a, b in zip(got, low_rows[k])):
             mismatches.append(k)
 
-    # The keyword form, with the recording's own hardware tables.
+    # The keyword form, with the recording's own hardware and diagnosis tables (its threshold
+    # scheme among them: the paper scenario says thresholds = "paper").
     tomllib = pytest.importorskip("tomllib")
     meta = tomllib.loads((rec / "meta.toml").read_text())
     d = wheeldiag.Diagnoser.bench(
-        motor=meta["motor"], inverter=meta["inverter"], rates=meta["rates"]
+        motor=meta["motor"],
+        inverter=meta["inverter"],
+        rates=meta["rates"],
+        diagnosis=meta.get("diagnosis", {}),
     )
     _, motors = folder_frames(rec)
     changes = stream_recording(d, None, motors, on_motor=on_motor)
