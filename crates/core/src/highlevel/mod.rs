@@ -384,7 +384,6 @@ impl HighLevelDiagnoser {
             .events
             .active()
             .any(|e| e.fault == HighLevelFault::Target(FaultTarget::Vx));
-
         let event_open = self.external_hold || high_open;
         let (over, r, th) = (self.out.over, &self.out.values.r, &self.out.thresholds);
         let alike = mass::common_mode(over, r, th);
