@@ -102,10 +102,10 @@ fn warmed_up_with(samples: &[MotorSample], config: LowLevelConfig) -> LowLevelDi
     d
 }
 
-#[divan::bench]
-fn step_one_motor(bencher: Bencher) {
+/// Steps a diagnoser with settings `config`, warmed up on the fault-free stream.
+fn fault_free(bencher: Bencher, config: LowLevelConfig) {
     let samples = stream(0.0);
-    let mut d = warmed_up(&samples);
+    let mut d = warmed_up_with(&samples, config);
     assert!(
         d.output().flags == 0 && d.confirmed().is_none(),
         "fault-free stream flags"
@@ -118,31 +118,19 @@ fn step_one_motor(bencher: Bencher) {
     });
 }
 
-/// Fault-free, with the sequential test (CUSUM on the envelopes and `|r_θ|` over their
-/// thresholds) as the default `sequential` threshold scheme runs it.
+#[divan::bench]
+fn step_one_motor(bencher: Bencher) {
+    fault_free(bencher, LowLevelConfig::default());
+}
+
+/// Fault-free, with the sequential test as the default `sequential` threshold scheme runs it:
+/// a CUSUM on the r13, r14 envelopes over their threshold (the position one is off there).
 #[divan::bench]
 fn step_one_motor_sequential(bencher: Bencher) {
-    let samples = stream(0.0);
     let mut c = LowLevelConfig::default();
-    for (k, v) in [
-        ("lowlevel.sequential.phase_drift", 0.7),
-        ("lowlevel.sequential.phase_h", 1.3),
-        ("lowlevel.sequential.position_drift", 0.4),
-        ("lowlevel.sequential.position_h", 0.1),
-    ] {
-        c.set(k, v).unwrap();
-    }
-    let mut d = warmed_up_with(&samples, c);
-    assert!(
-        d.output().flags == 0 && d.confirmed().is_none(),
-        "fault-free stream flags"
-    );
-    let mut k = 0usize;
-    bencher.bench_local(|| {
-        let s = &samples[k % N];
-        k += 1;
-        black_box(d.step(black_box(s)).flags)
-    });
+    c.set("lowlevel.sequential.phase_drift", 0.7).unwrap();
+    c.set("lowlevel.sequential.phase_h", 1.3).unwrap();
+    fault_free(bencher, c);
 }
 
 /// Phase-a sensor +100 A (Table 4's first fault), confirmed: flags and debounce every step.
