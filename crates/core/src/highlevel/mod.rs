@@ -137,6 +137,8 @@ pub struct HighLevelDiagnoser {
     external_hold: bool,
     /// The online `k_x` was frozen in the last step.
     kx_frozen: bool,
+    /// An event was open in the last step (here or, by `external_hold`, in a low level).
+    event_was_open: bool,
     out: HighLevelOutput,
 }
 
@@ -243,6 +245,7 @@ impl HighLevelDiagnoser {
             drives_in_doubt: 0,
             external_hold: false,
             kx_frozen: false,
+            event_was_open: false,
             out: HighLevelOutput {
                 t: 0.0,
                 values: ResidualValues::default(),
@@ -373,7 +376,8 @@ impl HighLevelDiagnoser {
         // own inputs only: a drive's torque path (a motor sensor's: a wrong current is a wrong
         // drive torque; or a drive torque event) or the vehicle speed, every slip's reference
         // (broad-000988: a stuck `vx` took k_x into its clamp). Both restart from their last
-        // clean values. A `vx` fault moves the four wheels alike, as a road change does, but
+        // clean values, k_x from a checkpoint older than what a fault may have reached, and
+        // k_x from it again when the last event closes (`ResidualGenerator::freeze_learning`). A `vx` fault moves the four wheels alike, as a road change does, but
         // once isolated it is no road change: it freezes them even so.
         let high_open = self.events.active().next().is_some();
         let drive_open = self
@@ -396,8 +400,14 @@ impl HighLevelDiagnoser {
             || vx_open
             || (self.kx_frozen && over != 0 && !alike);
         self.kx_frozen = freeze_kx;
-        self.residuals
-            .freeze_learning(event_open && !alike, freeze_kx, over == 0 && !event_open);
+        let ended = self.event_was_open && !event_open;
+        self.event_was_open = event_open;
+        self.residuals.freeze_learning(
+            event_open && !alike,
+            freeze_kx,
+            over == 0 && !event_open,
+            ended,
+        );
         self.residuals.hold_mass(over, r, th);
         let out = &mut self.out;
         out.t = s.t;

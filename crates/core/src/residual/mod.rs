@@ -256,6 +256,10 @@ impl Derived {
     }
 }
 
+/// Candidates of the online `k_x` kept before one becomes its checkpoint
+/// ([`ResidualGenerator::freeze_learning`]).
+const KX_CANDIDATES: usize = 3;
+
 /// Computes r1-r12 from conditioned samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResidualGenerator {
@@ -288,6 +292,20 @@ pub struct ResidualGenerator {
     frozen: bool,
     /// The online `k_x` of the last clean step ([`Self::freeze_learning`]).
     kx_clean: f64,
+    /// The checkpointed online `k_x` ([`Self::freeze_learning`]): the candidate that left
+    /// `kx_candidates`, once one has (`kx_checked`).
+    kx_safe: f64,
+    /// Whether `kx_safe` holds a checkpoint.
+    kx_checked: bool,
+    /// The last candidates of the online `k_x` since the last step that was not clean, the
+    /// newest last (`kx_candidate_count` of them).
+    kx_candidates: [f64; KX_CANDIDATES],
+    /// How many of `kx_candidates` are taken.
+    kx_candidate_count: usize,
+    /// Observable `k_x` updates since the last candidate or the last step that was not clean.
+    clean_updates: u32,
+    /// Observable updates between candidates (`T_kx / 2`).
+    kx_renewal: u32,
     /// Consecutive samples with straight-ahead steering.
     straight_for: u32,
     /// Samples of straight-ahead steering before the offsets are learnt.
@@ -321,6 +339,12 @@ impl ResidualGenerator {
             kx_freeze: Hold::new(holdoff_samples(s.radius.hold_time, dt)),
             frozen: false,
             kx_clean: p.k_x,
+            kx_safe: p.k_x,
+            kx_checked: false,
+            kx_candidates: [p.k_x; KX_CANDIDATES],
+            kx_candidate_count: 0,
+            clean_updates: 0,
+            kx_renewal: holdoff_samples(0.5 * s.kx.tc, dt),
             straight_holdoff: holdoff_samples(s.straight_holdoff, dt),
             // A run counts as having started straight, but the first half of the hold-off
             // is waited for all the same: the filters' start-up transient is not an offset.
@@ -359,28 +383,79 @@ impl ResidualGenerator {
     /// its motor sensors or its torque, a wrong drive torque in eqs. (11)-(13); otherwise the
     /// mass follows its own hold, [`Self::hold_mass`], so that a heavier car whose wheels
     /// cross the threshold one by one is still learnt). `clean`: no residual over threshold
-    /// and no event open in the last step. When a `k_x` freeze begins, the online `k_x`, whose
-    /// 0.3 s memory the fault reached within the debounce, restarts from its value of the last
-    /// clean step: left alone, a `k_x` driven into its clamp stays there through every
-    /// stretch of coasting after the fault (where it is not observable) and alarms r1-r4
-    /// seconds later. A high-level event does not freeze `k_x`: a wheel-speed fault reaches the
-    /// other wheels' r1-r4 through it (Table 2), which is what tells it from a torque fault.
+    /// and no event open in the last step.
+    ///
+    /// When a `k_x` freeze begins, the online `k_x`, whose 0.3 s memory the fault reached
+    /// within the debounce, restarts from its checkpoint (below), or without one from its
+    /// value of the last clean step: left alone, a `k_x` driven into its clamp stays there
+    /// through every stretch of coasting after the fault (where it is not observable) and
+    /// alarms r1-r4 seconds later. A high-level event does not freeze `k_x`: a wheel-speed
+    /// fault reaches the other wheels' r1-r4 through it (Table 2), which is what tells it from
+    /// a torque fault. When the last event closes (`ended`), `k_x` restarts from its checkpoint
+    /// all the same: what it learnt during the fault is the fault (wide-000342: a 1 rad/s
+    /// wheel-speed offset took it from 0.92 to 1.29 at 35 m/s, where cruising does not observe
+    /// it again, and the rear wheels' r3, r4 alarmed for five seconds after the fault ended).
+    ///
+    /// The checkpoint is not the last clean step's value: a fault is learnt before its
+    /// residuals cross their thresholds (wide-000342: the whole 0.92 to 1.29 in the 0.4 s
+    /// before), and what a fault left in the memory is still there in the first clean steps
+    /// after it. A candidate is taken every `T_kx / 2` of observable updates in clean steps;
+    /// the last [`KX_CANDIDATES`] are kept, and the one that leaves them is the checkpoint: at
+    /// least `1.5 T_kx` of clean, observable driving (78 % of the memory renewed) before
+    /// anything that was not clean, and there after `2 T_kx` of it (wide-000342 had 1.06 s of
+    /// observable updates before its fault; a checkpoint every `2 T_kx`, the candidate before
+    /// the last, needed 1.2 s and had none). A step that is not clean discards the candidates.
+    /// Before the first checkpoint there is
+    /// nothing to go back to on `ended`: the nominal `k_x` is not a clean value of this car
+    /// (wide-000287: a car 12 % heavier than the nominal model learns 0.89 for its 0.95).
     #[inline]
-    pub fn freeze_learning(&mut self, freeze: bool, freeze_kx: bool, clean: bool) {
+    pub fn freeze_learning(&mut self, freeze: bool, freeze_kx: bool, clean: bool, ended: bool) {
         if clean {
             self.kx_clean = self.kx.value();
+            if self.kx.observable() {
+                self.clean_updates = self.clean_updates.saturating_add(1);
+            }
+            if self.clean_updates >= self.kx_renewal {
+                self.take_kx_candidate();
+                self.clean_updates = 0;
+            }
+        } else {
+            self.kx_candidate_count = 0;
+            self.clean_updates = 0;
         }
         if freeze {
             self.learn_hold.start();
         }
+        if ended && self.kx_checked {
+            self.kx.restart(self.kx_safe);
+        }
         if freeze_kx {
             self.mass.hold();
             if !self.frozen {
-                self.kx.restart(self.kx_clean);
+                self.kx.restart(if self.kx_checked {
+                    self.kx_safe
+                } else {
+                    self.kx_clean
+                });
             }
             self.kx_freeze.start();
         }
         self.frozen = freeze_kx;
+    }
+
+    /// Takes the online `k_x` as the newest candidate; the oldest, when all are taken, becomes
+    /// the checkpoint ([`Self::freeze_learning`]).
+    fn take_kx_candidate(&mut self) {
+        if self.kx_candidate_count == KX_CANDIDATES {
+            self.kx_safe = self.kx_candidates[0];
+            self.kx_checked = true;
+            self.kx_candidates.rotate_left(1);
+            self.kx_candidate_count -= 1;
+        }
+        if let Some(c) = self.kx_candidates.get_mut(self.kx_candidate_count) {
+            *c = self.kx.value();
+            self.kx_candidate_count += 1;
+        }
     }
 
     /// Holds the online mass fit for the rolling-radius hold time from now when residuals are
@@ -482,9 +557,16 @@ impl ResidualGenerator {
         let aero = p.aero_drag * f.vx * libm::fabs(f.vx);
         let lateral_drag = lateral * libm::sin(wheel_steer);
         let y = mass * ax + aero + lateral_drag;
-        // The lateral force by the bicycle model (`m ψ̇_est v_x`), not by the a_y sensor, so
-        // that an accelerometer fault does not hold k_x.
-        let longitudinal = libm::fabs(y) > libm::fabs(mass * self.last_yaw_est * f.vx);
+        // The lateral force `m ψ̇ v_x` by the bicycle model's yaw rate and by the gyro's, the
+        // larger (not by the a_y sensor, so that an accelerometer fault does not hold k_x).
+        // The model's yaw rate follows the steering at once, the car's lags it: after a lane
+        // change at 5 m/s the steering is straight while the car still turns at 0.1-0.5 rad/s,
+        // the front wheel-frame speeds are off by up to 1 %, and k_x learnt 0.21 for 0.94
+        // (wide-000272). The price: in a sine, where the two cross zero apart, k_x is learnt
+        // less often (broad-000683, fault-free at 28 m/s: 5 events with the paper's
+        // thresholds, 2 before; none with the default).
+        let turning = libm::fmax(libm::fabs(self.last_yaw_est), libm::fabs(yaw));
+        let longitudinal = libm::fabs(y) > mass * turning * libm::fabs(f.vx);
         let kx_held = self.kx_hold.tick() | self.kx_freeze.tick();
         let kx_inputs = usable & KX_DEPS == KX_DEPS && slip_ok && longitudinal && !kx_held;
         let kx = self.kx.update(y, phi, kx_inputs);

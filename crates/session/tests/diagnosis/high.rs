@@ -757,3 +757,96 @@ end = 6.1883
         );
     }
 }
+
+/// `k_x` of a run at time `s` (s).
+fn kx_at(r: &MemoryRun, s: f64) -> f64 {
+    let t = column(r, "t");
+    let i = t.iter().position(|x| *x >= s).expect("time inside the run");
+    column(r, "kx")[i]
+}
+
+#[test]
+fn a_wheel_speed_offset_learnt_as_k_x_is_forgotten_when_its_events_close() {
+    // wide-000342: the front-right wheel speed reads 1 rad/s low from 4.30 s to 5.90 s at
+    // 35.6 m/s. The online k_x learnt it (0.92 to 1.29) in the 0.4 s before any residual
+    // crossed, and the last clean step's value, which a k_x freeze restarts from, was already
+    // that. Cruising does not observe k_x again, and r3, r4 of the rear wheels stayed at -35
+    // rad/s² (1.3 k_x on their slips) and alarmed for five seconds after the fault. The clean
+    // value is now a checkpoint at least 1.5 T_kx of clean updates old, and k_x restarts from it when
+    // the last event closes.
+    let body = r#"
+[vehicle]
+cg_height = 0.6056
+mass = 2031.03
+rolling_resistance = 0.005509
+yaw_inertia = 3758.05
+[road]
+mu = 0.7225
+[initial]
+vx = 35.6326
+[driver]
+speed = [[0.0, 35.6326], [12.0, 40.6009]]
+steer = { sine = { amplitude = 0.009303, frequency = 0.32457, start = 1.39988 } }
+[sensors]
+noise = true
+[diagnosis]
+thresholds = "sequential"
+[[fault]]
+target = "sensor.wheel_speed.fr"
+kind = "offset"
+value = -1.00534
+start = 4.29515
+end = 5.89643
+"#;
+    let r = run(&drive("wide-000342", 12.0, 3101141272, body));
+    let d = &r.diagnosis;
+    assert!(answer(d, 4.29515, 5.89643).is_some(), "{:#?}", d.events);
+    let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 6.9).collect();
+    assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
+    let before = kx_at(&r, 4.2);
+    for s in [7.0, 8.0, 9.0, 10.0, 11.0] {
+        let k = kx_at(&r, s);
+        assert!(
+            (k / before - 1.0).abs() < 0.05,
+            "k_x {k} at {s} s against {before} before the fault"
+        );
+    }
+}
+
+#[test]
+fn a_low_speed_lane_change_does_not_teach_k_x() {
+    // wide-000272, fault-free: a lane change of 0.38 rad at 5.3 m/s. As the steering crossed
+    // zero the bicycle model's yaw rate (the lateral-force gate of eq. 13) was near zero while
+    // the car still turned at 0.56 rad/s; the front wheel-frame speeds, 1 % off at 0.3 rad of
+    // wheel angle, made the regressor large, and k_x learnt 0.21 for 0.94. Under the light
+    // regenerative braking after it, r3, r4, r11, r12 ran to -13 rad/s² and the sequential
+    // test alarmed three times from 8.3 s. The gate now takes the gyro's yaw rate as well.
+    let body = r#"
+[vehicle]
+cg_height = 0.6242
+mass = 1951.40
+rolling_resistance = 0.006570
+yaw_inertia = 3547.98
+[road]
+mu = 0.8946
+[initial]
+vx = 5.3341
+[driver]
+speed = [[0.0, 5.3341], [12.0, 3.6528]]
+steer = [[0.0, 0.0], [4.49247, 0.0], [4.76415, 0.37712], [5.30750, -0.37712], [5.57917, 0.0]]
+[sensors]
+noise = true
+[diagnosis]
+thresholds = "sequential"
+"#;
+    let r = run(&drive("wide-000272", 12.0, 2230649820, body));
+    assert_no_events(&r.diagnosis);
+    let before = kx_at(&r, 4.4);
+    for s in [5.5, 6.0, 7.0, 8.0, 9.0, 10.0] {
+        let k = kx_at(&r, s);
+        assert!(
+            (k / before - 1.0).abs() < 0.1,
+            "k_x {k} at {s} s against {before} before the lane change"
+        );
+    }
+}
