@@ -377,8 +377,9 @@ impl HighLevelDiagnoser {
         // drive torque; or a drive torque event) or the vehicle speed, every slip's reference
         // (broad-000988: a stuck `vx` took k_x into its clamp). Both restart from their last
         // clean values, k_x from a checkpoint older than what a fault may have reached, and
-        // k_x from it again when the last event closes (`ResidualGenerator::freeze_learning`). A `vx` fault moves the four wheels alike, as a road change does, but
-        // once isolated it is no road change: it freezes them even so.
+        // k_x from it again when the last event closes (`ResidualGenerator::freeze_learning`).
+        // A `vx` fault moves the four wheels alike, as a road change does, but once isolated
+        // it is no road change: it freezes them even so.
         let high_open = self.events.active().next().is_some();
         let drive_open = self
             .events

@@ -400,14 +400,14 @@ impl ResidualGenerator {
     /// residuals cross their thresholds (wide-000342: the whole 0.92 to 1.29 in the 0.4 s
     /// before), and what a fault left in the memory is still there in the first clean steps
     /// after it. A candidate is taken every `T_kx / 2` of observable updates in clean steps;
-    /// the last [`KX_CANDIDATES`] are kept, and the one that leaves them is the checkpoint: at
-    /// least `1.5 T_kx` of clean, observable driving (78 % of the memory renewed) before
-    /// anything that was not clean, and there after `2 T_kx` of it (wide-000342 had 1.06 s of
-    /// observable updates before its fault; a checkpoint every `2 T_kx`, the candidate before
-    /// the last, needed 1.2 s and had none). A step that is not clean discards the candidates.
-    /// Before the first checkpoint there is
-    /// nothing to go back to on `ended`: the nominal `k_x` is not a clean value of this car
-    /// (wide-000287: a car 12 % heavier than the nominal model learns 0.89 for its 0.95).
+    /// the last three are kept, and the one that leaves them is the checkpoint: at least
+    /// `1.5 T_kx` of clean, observable driving (78 % of the memory renewed) before anything
+    /// that was not clean, and there after `2 T_kx` of it (wide-000342 had 1.06 s of observable
+    /// updates before its fault; a checkpoint every `2 T_kx`, the candidate before the last,
+    /// needed 1.2 s and had none). A step that is not clean discards the candidates. Before the
+    /// first checkpoint there is nothing to go back to on `ended`: the nominal `k_x` is not a
+    /// clean value of this car (wide-000287: a car 12 % heavier than the nominal model learns
+    /// 0.89 for its 0.95).
     #[inline]
     pub fn freeze_learning(&mut self, freeze: bool, freeze_kx: bool, clean: bool, ended: bool) {
         if clean {
