@@ -772,8 +772,8 @@ fn a_wheel_speed_offset_learnt_as_k_x_is_forgotten_when_its_events_close() {
     // crossed, and the last clean step's value, which a k_x freeze restarts from, was already
     // that. Cruising does not observe k_x again, and r3, r4 of the rear wheels stayed at -35
     // rad/s² (1.3 k_x on their slips) and alarmed for five seconds after the fault. The clean
-    // value is now a checkpoint at least 1.5 T_kx of clean updates old, and k_x restarts from it when
-    // the last event closes.
+    // value is now a checkpoint at least 1.5 T_kx of clean updates old, and k_x restarts from
+    // it when the last event closes.
     let body = r#"
 [vehicle]
 cg_height = 0.6056
