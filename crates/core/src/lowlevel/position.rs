@@ -140,7 +140,7 @@ impl PositionResidual {
 ///        + c_θ φ_m |ω_e| + c_L |ω_e| L_q |î_q|
 /// ```
 ///
-/// (`U_dt`: the dead-time uncertainty, `c_dt Δv_dt` once known; [`super::dead_time`].)
+/// (`U_dt`: the dead-time uncertainty, `c_dt Δv_dt` once known; [`super::voltage_error`].)
 ///
 /// The term `v_b = (4/3) Δv_dt min(1, δi / i_b)` is the dead-time error that a current-sensor
 /// calibration offset `δi = lowlevel.position.current_offset · i_max` causes while the phase

@@ -36,7 +36,7 @@
 //! Its magnitude `Δv̂` and the magnet's flux error `Δφ̂` come from the caller, which learns
 //! them online ([`super::voltage_error`]).
 //!
-//! Per step: one `sincos` ([`super::trig`]), no division. The phase residual is taken as
+//! Per step: one `sincos` ([`crate::math::trig`]), no division. The phase residual is taken as
 //! `y_ab − C x̂` directly (the measured phase currents minus the model's, eq. 41's `C` being
 //! the inverse of eq. 32), which equals `C ν` without transforming `ν` back; the model's
 //! phase currents `C x̂` serve the dead-time model as well.

@@ -13,7 +13,7 @@
 //! For wheel i, the slip the wheel's own dynamics imply is that of the tanh law (eq. 4)
 //! inverted at the force eq. (9) gives, `F_i = (LP{T_m,i} − M_yrr,i − I_ω Δ LP{ω_i}/Δt) / r_eff`:
 //! `κ_exp,i = atanh(u) / ε_x` with `u = F_i / (k_x F_z,i)`, taken as `(u + u³/3) / ε_x` near free
-//! rolling where it is learnt (`|u| ≤ 0.03`, [`FREE_ROLLING_U`]).
+//! rolling where it is learnt (`|u| ≤ 0.03`, `FREE_ROLLING_U`).
 //! The offset `δ̂_i` is the gated exponential mean of `κ_i − κ_exp,i` ([`super::yaw_offset`]'s
 //! estimator without its running-mean start, time constant `radius.offset_tc`, from 0: the
 //! nominal radius is trusted until the drive shows otherwise, so that a fault present when the
