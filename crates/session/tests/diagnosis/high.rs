@@ -745,15 +745,12 @@ end = 6.1883
     );
     let late: Vec<_> = d.events.iter().filter(|e| e.detected_at > 7.19).collect();
     assert!(late.is_empty(), "false alarms after the fault: {late:#?}");
-    let t = column(&r, "t");
-    let kx = column(&r, "kx");
-    let at = |s: f64| kx[t.iter().position(|x| *x >= s).unwrap()];
-    let before = at(3.9);
+    let before = kx_at(&r, 3.9);
     for s in [6.5, 7.0, 7.5, 8.0, 9.0] {
+        let k = kx_at(&r, s);
         assert!(
-            (at(s) / before - 1.0).abs() < 0.05,
-            "k_x {} at {s} s against {before} before the fault",
-            at(s)
+            (k / before - 1.0).abs() < 0.05,
+            "k_x {k} at {s} s against {before} before the fault"
         );
     }
 }
